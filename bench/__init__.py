@@ -1,0 +1,44 @@
+"""Benchmarks: each module in this package has ``run() -> dict[str, float]``.
+
+They print numbers (``make bench``); they are never timed assertions in tests.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import time
+
+log = logging.getLogger(__name__)
+
+GROUPS = ("engine", "render", "analysis", "game")
+
+
+def median_ms(fn, repeat: int = 30, warmup: int = 3) -> float:
+    """Median wall time of ``fn()`` in milliseconds over ``repeat`` calls."""
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1000.0)
+    times.sort()
+    return round(times[len(times) // 2], 3)
+
+
+def run_all(groups: list[str] | None = None) -> dict[str, float | str]:
+    figures: dict[str, float | str] = {}
+    for group in groups or GROUPS:
+        try:
+            module = importlib.import_module(f"bench.{group}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"bench.{group}":
+                raise
+            continue
+        try:
+            figures.update(module.run())
+        except Exception as exc:  # a broken group must not hide the others' numbers
+            log.exception("benchmark group %s failed", group)
+            figures[f"{group}.error"] = f"{type(exc).__name__}: {exc}"
+    return figures

@@ -1,0 +1,155 @@
+"""The rig: joints, ordered regions with their canvases and default d, the reference mesh."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from engine import surface
+from engine.canvas import Rect
+from engine.skinning import SkinWeights
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    region: str
+    neutral: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Region:
+    """Region K: joints in screen order (left to right in the front view), the 2D canvas on the
+    sketch panel (normalized [0, 1]² panel coordinates, y down) and the default d."""
+
+    name: str
+    joints: tuple[str, ...]
+    canvas: Rect
+    default_d: float
+
+
+class LayoutMismatch(ValueError):
+    """A pose or rig does not fit another rig's layout; the message names the differences."""
+
+
+@dataclass(frozen=True, eq=False)
+class Rig:
+    """Joints + regions + the hidden reference mesh R_m (the undeformed surface joints slide
+    on). ``skin`` holds the sparse skin weights of the render mesh, when there is one.
+    ``ray_offset`` is the length of n in eq. 3.6 (default: 5 % of the surface's diagonal)."""
+
+    layout: str
+    joints: tuple[Joint, ...]
+    regions: tuple[Region, ...]
+    surface: trimesh.Trimesh
+    skin: SkinWeights | None = None
+    ray_offset: float = 0.0
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        names = [j.name for j in self.joints]
+        if len(set(names)) != len(names):
+            raise ValueError("joint names must be unique")
+        index = {n: i for i, n in enumerate(names)}
+        seen: set[str] = set()
+        for r in self.regions:
+            if not r.joints:
+                raise ValueError(f"region '{r.name}' has no joints")
+            for j in r.joints:
+                if j not in index:
+                    raise ValueError(f"region '{r.name}' names unknown joint '{j}'")
+                if j in seen:
+                    raise ValueError(f"joint '{j}' belongs to more than one region")
+                if self.joints[index[j]].region != r.name:
+                    raise ValueError(f"joint '{j}' says region '{self.joints[index[j]].region}'")
+                seen.add(j)
+        missing = set(names) - seen
+        if missing:
+            raise ValueError(f"joints in no region: {sorted(missing)}")
+        if self.skin is not None and self.skin.joint_count != len(names):
+            raise ValueError("skin weights were made for a different number of joints")
+        if not self.ray_offset:
+            object.__setattr__(self, "ray_offset", 0.05 * float(self.surface.scale))
+        neutral = np.array([j.neutral for j in self.joints], dtype=np.float64)
+        neutral.setflags(write=False)
+        object.__setattr__(self, "neutral", neutral)
+        object.__setattr__(self, "joint_index", index)
+        object.__setattr__(self, "region_index", {r.name: i for i, r in enumerate(self.regions)})
+        object.__setattr__(
+            self,
+            "region_joints",
+            {r.name: np.array([index[j] for j in r.joints]) for r in self.regions},
+        )
+
+    # --- derived, cached --------------------------------------------------------------
+    @property
+    def normals(self) -> np.ndarray:
+        """(J, 3) unit surface normals at the joints' neutral positions."""
+        if "normals" not in self._cache:
+            self._cache["normals"] = surface.normals_at(self.surface, self.neutral)
+        return self._cache["normals"]
+
+    def warm(self) -> Rig:
+        """Build the ray and nearest-point accelerators now (≈ 0.1 s on 100k triangles)."""
+        _ = self.normals
+        self.surface.ray.intersects_any(self.neutral[:1] + 1.0, -np.ones((1, 3)))
+        return self
+
+    @property
+    def size(self) -> float:
+        """The head size: the reference surface's bounding-box diagonal."""
+        return float(self.surface.scale)
+
+    # --- lookups ------------------------------------------------------------------------
+    def region(self, name: str) -> Region:
+        try:
+            return self.regions[self.region_index[name]]
+        except KeyError:
+            raise KeyError(f"no region '{name}' in layout {self.layout}") from None
+
+    def region_neutral(self, name: str) -> np.ndarray:
+        return self.neutral[self.region_joints[name]]
+
+    def region_of_joint(self, joint: int) -> str:
+        return self.joints[joint].region
+
+    def region_at(self, x: float, y: float) -> str | None:
+        """The region whose canvas contains panel point (x, y), the smallest one if several."""
+        hits = [r for r in self.regions if r.canvas.contains(x, y)]
+        if not hits:
+            return None
+        return min(hits, key=lambda r: r.canvas.size.prod()).name
+
+    def layout_signature(self) -> tuple[tuple[str, int], ...]:
+        return tuple((r.name, len(r.joints)) for r in self.regions)
+
+
+def check_layout(expected: dict[str, int], found: dict[str, int], what: str = "pose") -> None:
+    """Raise LayoutMismatch naming the regions and joint counts that differ."""
+    problems = []
+    for name in sorted(set(expected) | set(found)):
+        if name not in found:
+            continue
+        if name not in expected:
+            problems.append(f"region '{name}' does not exist in this rig")
+        elif expected[name] != found[name]:
+            problems.append(
+                f"region '{name}' has {expected[name]} joints here but {found[name]} in the {what}"
+            )
+    if problems:
+        raise LayoutMismatch(f"the {what} does not fit this rig: " + "; ".join(problems))
+
+
+def same_layout(a: Rig, b: Rig) -> None:
+    """Raise LayoutMismatch unless rigs ``a`` and ``b`` share region names and joint counts."""
+    sa, sb = dict(a.layout_signature()), dict(b.layout_signature())
+    missing = sorted(set(sa) - set(sb))
+    problems = [f"region '{m}' is missing" for m in missing]
+    try:
+        check_layout(sa, sb, "other rig")
+    except LayoutMismatch as exc:
+        problems.append(str(exc))
+    if problems:
+        raise LayoutMismatch("; ".join(problems))

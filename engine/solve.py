@@ -1,0 +1,135 @@
+"""SKC (thesis §3.5): from a pose's curves to joint positions on a rig."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine import surface
+from engine.canvas import (
+    UNIT,
+    canvas_to_model_xy,
+    deformation_space,
+    denormalize_in_box,
+    model_xy_to_canvas,
+    normalize_in_box,
+)
+from engine.curve import edit_point_count, joint_edit_points
+from engine.pose import Pose, RegionCurve
+from engine.rig import Rig, check_layout
+
+
+def region_d(rig: Rig, pose: Pose | None, region: str) -> float:
+    """The d of eq. 3.3 for ``region``, in model units."""
+    factor = pose.d_factor(region) if pose is not None else 1.0
+    return rig.region(region).default_d * factor
+
+
+def region_space(rig: Rig, region: str, pose: Pose | None = None):
+    """Deformation space B = (b0, b1) of a region (eq. 3.3)."""
+    return deformation_space(rig.region_neutral(region), region_d(rig, pose, region))
+
+
+def check_pose(rig: Rig, pose: Pose) -> None:
+    """Raise LayoutMismatch if the pose names regions or joint counts this rig lacks."""
+    check_layout(dict(rig.layout_signature()), pose.joint_counts(), "pose")
+
+
+def _targets(rig: Rig, region: str, curve: RegionCurve, pose: Pose):
+    """Stage-1 joint targets (t, 3) for one curve and whether the Z stage applies."""
+    b0, b1 = region_space(rig, region, pose)
+    t = curve.joint_count
+    neutral = rig.region_neutral(region)
+    eps = joint_edit_points(curve.points, t)
+    if curve.kind == "canvas":
+        xy = canvas_to_model_xy(eps, UNIT, b0, b1)  # eqs. 3.4–3.5
+        return np.column_stack([xy, neutral[:, 2]]), True
+    model = denormalize_in_box(eps, b0, b1)
+    if curve.kind == "mesh":
+        return model, True  # j_i = ep_i, re-projected so retargets stay on the surface
+    n = curve.plane_normal  # billboard: the joints move parallel to the canvas plane
+    along = (model - neutral) @ n
+    return model - along[:, None] * n, False
+
+
+def solve(rig: Rig, pose: Pose) -> np.ndarray:
+    """Joint positions (J, 3) for ``pose`` on ``rig``; regions without a curve stay neutral.
+
+    Raises LayoutMismatch when the pose does not fit the rig's layout."""
+    check_pose(rig, pose)
+    joints = rig.neutral.copy()
+    z_rows, z_points = [], []
+    for region, curve in pose.curves.items():
+        rows = rig.region_joints[region]
+        targets, z_stage = _targets(rig, region, curve, pose)
+        joints[rows] = targets
+        if z_stage:
+            z_rows.append(rows)
+            z_points.append(targets)
+    if z_rows:
+        rows = np.concatenate(z_rows)
+        joints[rows] = surface.tangent_project(
+            rig.surface, np.concatenate(z_points), rig.normals[rows], rig.ray_offset
+        )
+    for region, curve in pose.curves.items():
+        if np.any(curve.displacement):  # eqs. 3.7–3.8: the same offset on every joint
+            b0, b1 = region_space(rig, region, pose)
+            joints[rig.region_joints[region]] += curve.displacement * (b1 - b0)
+    return joints
+
+
+def curve_model_points(rig: Rig, region: str, curve: RegionCurve, pose: Pose | None = None):
+    """The curve's edit points (m, 3) in model space, displacement included (for display)."""
+    b0, b1 = region_space(rig, region, pose)
+    if curve.kind == "canvas":
+        xy = canvas_to_model_xy(curve.points, UNIT, b0, b1)
+        z = np.interp(xy[:, 0], *_sorted_xz(rig.region_neutral(region)))
+        pts = np.column_stack([xy, z])
+    else:
+        pts = denormalize_in_box(curve.points, b0, b1)
+    return pts + curve.displacement * (b1 - b0)
+
+
+def _sorted_xz(neutral):
+    order = np.argsort(neutral[:, 0])
+    return neutral[order, 0], neutral[order, 2]
+
+
+def neutral_points(rig: Rig, region: str, kind: str = "canvas", pose: Pose | None = None):
+    """Edit points whose curve solves to the region's neutral joints: the canvas image of the
+    neutral joints (or their normalized positions in B for mesh/billboard kinds). A 1-joint
+    region gets a short horizontal stroke centred on the joint; a 2-joint region one that
+    continues past the second joint."""
+    b0, b1 = region_space(rig, region, pose)
+    neutral = rig.region_neutral(region)
+    if kind == "canvas":
+        pts = model_xy_to_canvas(neutral[:, :2], UNIT, b0, b1)
+    else:
+        pts = normalize_in_box(neutral, b0, b1)
+    t = len(neutral)
+    if t == 1:
+        step = np.zeros(pts.shape[1])
+        step[0] = 0.1
+        pts = np.array([pts[0] - step, pts[0], pts[0] + step])
+    elif t == 2:
+        pts = np.array([pts[0], pts[1], 2 * pts[1] - pts[0]])
+    assert len(pts) == edit_point_count(t)
+    return pts
+
+
+def neutral_curve(rig: Rig, region: str, kind: str = "canvas", pose=None, plane_normal=None):
+    t = len(rig.region(region).joints)
+    return RegionCurve(kind, t, neutral_points(rig, region, kind, pose), plane_normal=plane_normal)
+
+
+def as_kind(rig: Rig, region: str, curve: RegionCurve, kind: str, pose=None) -> RegionCurve:
+    """The same curve expressed as another kind (for blending keyframes of different kinds)."""
+    if curve.kind == kind:
+        return curve
+    b0, b1 = region_space(rig, region, pose)
+    model = curve_model_points(rig, region, curve, pose) - curve.displacement * (b1 - b0)
+    if kind == "canvas":
+        pts = model_xy_to_canvas(model[:, :2], UNIT, b0, b1)
+    else:
+        pts = normalize_in_box(model, b0, b1)
+    normal = curve.plane_normal if kind == "billboard" else None
+    return RegionCurve(kind, curve.joint_count, pts, curve.displacement, normal)

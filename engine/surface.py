@@ -1,0 +1,89 @@
+"""Queries on the hidden reference mesh R_m (thesis §3.5.2): normals, rays, nearest points.
+
+trimesh picks embreex for rays when installed (rtree otherwise); both accelerators are built
+on first use and cached on the mesh, so build them once on the reference mesh and reuse it."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+
+def closest_points(mesh: trimesh.Trimesh, points) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest surface points (n, 3) and their triangle indices (n,)."""
+    closest, _dist, tri = trimesh.proximity.closest_point(mesh, np.asarray(points, np.float64))
+    return np.asarray(closest, np.float64), np.asarray(tri, np.int64)
+
+
+def smooth_normals_at(mesh: trimesh.Trimesh, points, triangles) -> np.ndarray:
+    """Unit normals (n, 3) at surface ``points`` on ``triangles``: vertex normals blended by
+    barycentric coordinates (smooth across triangle edges)."""
+    tri = mesh.triangles[triangles]
+    bary = trimesh.triangles.points_to_barycentric(tri, points)
+    vn = mesh.vertex_normals[mesh.faces[triangles]]  # (n, 3, 3)
+    n = np.einsum("nk,nkc->nc", bary, vn)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    fallback = mesh.face_normals[triangles]
+    return np.where(length > 1e-12, n / np.maximum(length, 1e-12), fallback)
+
+
+def normals_at(mesh: trimesh.Trimesh, points) -> np.ndarray:
+    """Unit surface normals (n, 3) at the surface points nearest to ``points``."""
+    closest, tri = closest_points(mesh, points)
+    return smooth_normals_at(mesh, closest, tri)
+
+
+def _exact_hits(mesh, origins, dirs, tri) -> np.ndarray:
+    """Ray/plane intersection in float64 for rays already known to hit triangle ``tri``."""
+    n = mesh.face_normals[tri]
+    v0 = mesh.vertices[mesh.faces[tri, 0]]
+    denom = np.einsum("nc,nc->n", dirs, n)
+    safe = np.where(np.abs(denom) > 1e-15, denom, 1.0)
+    t = np.einsum("nc,nc->n", v0 - origins, n) / safe
+    return origins + dirs * t[:, None]
+
+
+def cast_nearest(
+    mesh: trimesh.Trimesh, origins, dirs, anchors
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cast rays (n, 3 origins, n, 3 unit directions) and, of all hits along each ray, keep the
+    one nearest to that ray's ``anchor`` (n, 3).
+
+    Returns (points (n, 3), triangle (n,) with -1 where nothing was hit, hit mask (n,))."""
+    origins = np.asarray(origins, np.float64)
+    dirs = np.asarray(dirs, np.float64)
+    anchors = np.asarray(anchors, np.float64)
+    count = len(origins)
+    out = np.zeros((count, 3))
+    out_tri = np.full(count, -1, np.int64)
+    if count == 0:
+        return out, out_tri, np.zeros(0, bool)
+    tri, ray = mesh.ray.intersects_id(origins, dirs, multiple_hits=True)[:2]
+    tri, ray = np.asarray(tri, np.int64), np.asarray(ray, np.int64)
+    if len(tri):
+        loc = _exact_hits(mesh, origins[ray], dirs[ray], tri)
+        dist = np.linalg.norm(loc - anchors[ray], axis=1)
+        order = np.lexsort((dist, ray))
+        first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]]
+        out[ray[first]] = loc[first]
+        out_tri[ray[first]] = tri[first]
+    hit = out_tri >= 0
+    return out, out_tri, hit
+
+
+def cast_first(mesh: trimesh.Trimesh, origins, dirs):
+    """First hit along each ray: (points (n, 3), triangle (n,) or -1, hit mask (n,))."""
+    return cast_nearest(mesh, origins, dirs, np.asarray(origins, np.float64))
+
+
+def tangent_project(mesh: trimesh.Trimesh, points, normals, offset: float) -> np.ndarray:
+    """Eq. 3.6, the Z stage: p_aux = j1 + offset·n, a ray from p_aux along −n onto the reference
+    mesh; the hit nearest to j1 is the joint's final position j2. A ray that hits nothing keeps
+    the nearest surface point instead (never NaN). (n, 3) → (n, 3)."""
+    points = np.asarray(points, np.float64)
+    normals = np.asarray(normals, np.float64)
+    aux = points + offset * normals
+    hits, _tri, hit = cast_nearest(mesh, aux, -normals, points)
+    if not hit.all():
+        hits[~hit] = closest_points(mesh, points[~hit])[0]
+    return hits
