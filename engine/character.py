@@ -103,9 +103,7 @@ class Character:
     @property
     def vertex_colors(self) -> np.ndarray:
         """(V, 3) float32 colours from the palette by part."""
-        table = np.array(
-            [self.palette.get(p, (1.0, 0.0, 1.0)) for p in PARTS], dtype=np.float32
-        )
+        table = np.array([self.palette.get(p, (1.0, 0.0, 1.0)) for p in PARTS], dtype=np.float32)
         return table[self.parts]
 
     def posed_vertices(self, joints: np.ndarray) -> np.ndarray:

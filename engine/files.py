@@ -65,10 +65,10 @@ def parse_json(text: str, schema: str, path: str | os.PathLike | None = None) ->
             path, "", f"valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
         ) from exc
     if not isinstance(data, dict):
-        raise FileFormatError(path, "", f"a JSON object with \"schema\": \"{schema}\"")
+        raise FileFormatError(path, "", f'a JSON object with "schema": "{schema}"')
     found = data.get("schema")
     if found != schema:
-        raise FileFormatError(path, "schema", f"\"{schema}\", found {found!r}")
+        raise FileFormatError(path, "schema", f'"{schema}", found {found!r}')
     return data
 
 

@@ -62,7 +62,9 @@ class RegionCurve:
             object.__setattr__(self, "plane_normal", n)
 
     def with_points(self, points) -> RegionCurve:
-        return RegionCurve(self.kind, self.joint_count, points, self.displacement, self.plane_normal)
+        return RegionCurve(
+            self.kind, self.joint_count, points, self.displacement, self.plane_normal
+        )
 
     def moved(self, index: int, point) -> RegionCurve:
         p = self.points.copy()
@@ -164,7 +166,11 @@ class Pose:
                 f"{need} edit points of {dims} numbers",
             )
             disp = _number_array(
-                entry.get("displacement", [0, 0, 0]), (3,), path, prefix + "displacement", "3 numbers"
+                entry.get("displacement", [0, 0, 0]),
+                (3,),
+                path,
+                prefix + "displacement",
+                "3 numbers",
             )
             normal = None
             if "plane_normal" in entry:

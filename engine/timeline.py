@@ -52,7 +52,10 @@ class Timeline:
         to reach the next key)."""
         eases = eases or ["cosine"] * len(poses)
         times = np.concatenate([[0.0], np.cumsum(durations[:-1])]) if len(poses) else []
-        return cls(tuple(Keyframe(p, float(t), e) for p, t, e in zip(poses, times, eases)), loop)
+        return cls(
+            tuple(Keyframe(p, float(t), e) for p, t, e in zip(poses, times, eases, strict=True)),
+            loop,
+        )
 
     @property
     def duration(self) -> float:
@@ -104,11 +107,14 @@ def _aligned(rig: Rig, poses: tuple[Pose, ...]):
 def _combine(rig: Rig, poses: tuple[Pose, ...], weights: np.ndarray) -> Pose:
     curves = {}
     for region, cs in _aligned(rig, poses).items():
-        pts = sum(w * c.points for w, c in zip(weights, cs))
-        disp = sum(w * c.displacement for w, c in zip(weights, cs))
+        pts = sum(w * c.points for w, c in zip(weights, cs, strict=True))
+        disp = sum(w * c.displacement for w, c in zip(weights, cs, strict=True))
         curves[region] = RegionCurve(cs[0].kind, cs[0].joint_count, pts, disp, cs[0].plane_normal)
     regions = {r for p in poses for r in p.d}
-    d = {r: float(sum(w * p.d_factor(r) for w, p in zip(weights, poses))) for r in regions}
+    d = {
+        r: float(sum(w * p.d_factor(r) for w, p in zip(weights, poses, strict=True)))
+        for r in regions
+    }
     d = {r: float(np.clip(v, 0.05, 5.0)) for r, v in d.items()}
     return Pose(curves, d)
 
@@ -121,9 +127,7 @@ def blend(rig: Rig, a: Pose, b: Pose, w: float) -> Pose:
 def catmull_rom_weights(u: float) -> np.ndarray:
     """Weights of P0..P3 for the uniform Catmull-Rom segment P1→P2 at u ∈ [0, 1]."""
     u2, u3 = u * u, u * u * u
-    return 0.5 * np.array(
-        [-u3 + 2 * u2 - u, 3 * u3 - 5 * u2 + 2, -3 * u3 + 4 * u2 + u, u3 - u2]
-    )
+    return 0.5 * np.array([-u3 + 2 * u2 - u, 3 * u3 - 5 * u2 + 2, -3 * u3 + 4 * u2 + u, u3 - u2])
 
 
 def blend_catmull_rom(rig: Rig, poses: tuple[Pose, Pose, Pose, Pose], u: float) -> Pose:
@@ -135,9 +139,7 @@ def timeline_to_dict(timeline: Timeline) -> dict:
     return {
         "schema": SCHEMA,
         "loop": timeline.loop,
-        "keys": [
-            {"time": k.time, "ease": k.ease, "pose": k.pose.to_dict()} for k in timeline.keys
-        ],
+        "keys": [{"time": k.time, "ease": k.ease, "pose": k.pose.to_dict()} for k in timeline.keys],
     }
 
 
