@@ -5,8 +5,30 @@ on first use and cached on the mesh, so build them once on the reference mesh an
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import trimesh
+
+_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _arrays(mesh: trimesh.Trimesh) -> dict[str, np.ndarray]:
+    """Plain-ndarray copies of the reference mesh's arrays, made once.
+
+    Indexing trimesh's tracked arrays marks them dirty and makes every later cache check re-hash
+    the whole mesh (≈ 0.1 ms a time on 20k triangles); the reference mesh never changes, so the
+    per-stroke path reads these copies instead."""
+    found = _ARRAYS.get(mesh)
+    if found is None:
+        found = {
+            "vertices": np.array(mesh.vertices, dtype=np.float64),
+            "faces": np.array(mesh.faces, dtype=np.int64),
+            "face_normals": np.array(mesh.face_normals, dtype=np.float64),
+            "vertex_normals": np.array(mesh.vertex_normals, dtype=np.float64),
+        }
+        _ARRAYS[mesh] = found
+    return found
 
 
 def closest_points(mesh: trimesh.Trimesh, points) -> tuple[np.ndarray, np.ndarray]:
@@ -18,12 +40,12 @@ def closest_points(mesh: trimesh.Trimesh, points) -> tuple[np.ndarray, np.ndarra
 def smooth_normals_at(mesh: trimesh.Trimesh, points, triangles) -> np.ndarray:
     """Unit normals (n, 3) at surface ``points`` on ``triangles``: vertex normals blended by
     barycentric coordinates (smooth across triangle edges)."""
-    tri = mesh.triangles[triangles]
-    bary = trimesh.triangles.points_to_barycentric(tri, points)
-    vn = mesh.vertex_normals[mesh.faces[triangles]]  # (n, 3, 3)
-    n = np.einsum("nk,nkc->nc", bary, vn)
+    a = _arrays(mesh)
+    corners = a["faces"][triangles]
+    bary = trimesh.triangles.points_to_barycentric(a["vertices"][corners], points)
+    n = np.einsum("nk,nkc->nc", bary, a["vertex_normals"][corners])
     length = np.linalg.norm(n, axis=1, keepdims=True)
-    fallback = mesh.face_normals[triangles]
+    fallback = a["face_normals"][triangles]
     return np.where(length > 1e-12, n / np.maximum(length, 1e-12), fallback)
 
 
@@ -35,8 +57,9 @@ def normals_at(mesh: trimesh.Trimesh, points) -> np.ndarray:
 
 def _exact_hits(mesh, origins, dirs, tri) -> np.ndarray:
     """Ray/plane intersection in float64 for rays already known to hit triangle ``tri``."""
-    n = mesh.face_normals[tri]
-    v0 = mesh.vertices[mesh.faces[tri, 0]]
+    a = _arrays(mesh)
+    n = a["face_normals"][tri]
+    v0 = a["vertices"][a["faces"][tri, 0]]
     denom = np.einsum("nc,nc->n", dirs, n)
     safe = np.where(np.abs(denom) > 1e-15, denom, 1.0)
     t = np.einsum("nc,nc->n", v0 - origins, n) / safe
