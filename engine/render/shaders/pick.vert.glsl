@@ -1,0 +1,17 @@
+// Picking pass: the same (skinned) geometry; the fragment writes the triangle index + 1.
+in vec3 in_pos;
+in ivec4 in_joints;
+in vec4 in_weights;
+
+uniform mat4 u_view;
+uniform mat4 u_proj;
+
+#include "common_skin.glsl"
+
+void main() {
+    vec3 p = in_pos;
+#if GPU_SKINNING
+    p += skin_offset(in_joints, in_weights);
+#endif
+    gl_Position = u_proj * (u_view * vec4(p, 1.0));
+}
