@@ -1,0 +1,77 @@
+"""The therapist PIN, stored as a salted, slow hash (hashlib.scrypt), never in clear.
+
+Stored form: ``scrypt$<n>$<r>$<p>$<salt hex>$<hash hex>`` (a fresh 16-byte salt per PIN, so two
+kiosks with the same PIN store different strings). :func:`verify_pin` compares in constant time.
+An older unsalted SHA-256 form (64 hex digits) is still accepted by :func:`verify_pin` so an
+existing settings file keeps working; :func:`needs_rehash` says when to store the new form.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import secrets
+
+PIN_LENGTHS = (4, 8)
+SCRYPT_N = 2**14  # 16 MiB of memory with r=8: slow enough to make guessing 10^4..10^8 PINs costly
+SCRYPT_R = 8
+SCRYPT_P = 1
+_PREFIX = "scrypt"
+_LEGACY_SALT = "buildaface-pin:"
+
+
+class PinError(ValueError):
+    """A PIN that is not 4 to 8 digits."""
+
+
+def validate_pin(pin: str) -> str:
+    if not isinstance(pin, str) or not pin.isascii() or not pin.isdigit():
+        raise PinError("a PIN is made of digits only")
+    if not PIN_LENGTHS[0] <= len(pin) <= PIN_LENGTHS[1]:
+        raise PinError(f"a PIN has {PIN_LENGTHS[0]} to {PIN_LENGTHS[1]} digits")
+    return pin
+
+
+def _scrypt(pin: str, salt: bytes, n: int, r: int, p: int) -> bytes:
+    return hashlib.scrypt(
+        pin.encode("utf-8"), salt=salt, n=n, r=r, p=p, maxmem=256 * 1024 * 1024, dklen=32
+    )
+
+
+def hash_pin(pin: str, *, salt: bytes | None = None) -> str:
+    """The stored form of ``pin`` (validated: 4-8 digits)."""
+    validate_pin(pin)
+    salt = secrets.token_bytes(16) if salt is None else salt
+    digest = _scrypt(pin, salt, SCRYPT_N, SCRYPT_R, SCRYPT_P)
+    return f"{_PREFIX}${SCRYPT_N}${SCRYPT_R}${SCRYPT_P}${salt.hex()}${digest.hex()}"
+
+
+def verify_pin(pin: str, stored: str) -> bool:
+    """True when ``pin`` matches ``stored``; False for any wrong PIN or unreadable record."""
+    if not isinstance(pin, str) or not isinstance(stored, str):
+        return False
+    parts = stored.split("$")
+    if len(parts) == 6 and parts[0] == _PREFIX:
+        try:
+            n, r, p = int(parts[1]), int(parts[2]), int(parts[3])
+            salt, expected = bytes.fromhex(parts[4]), bytes.fromhex(parts[5])
+        except ValueError:
+            return False
+        if not (2 <= n <= 2**20 and 1 <= r <= 32 and 1 <= p <= 16 and len(expected) == 32):
+            return False
+        return hmac.compare_digest(_scrypt(pin, salt, n, r, p), expected)
+    if len(stored) == 64 and all(c in "0123456789abcdef" for c in stored):
+        legacy = hashlib.sha256((_LEGACY_SALT + pin).encode("utf-8")).hexdigest()
+        return hmac.compare_digest(legacy, stored)
+    return False
+
+
+def needs_rehash(stored: str) -> bool:
+    """True for records in an older or weaker form: re-store after the next correct PIN."""
+    parts = stored.split("$")
+    if len(parts) != 6 or parts[0] != _PREFIX:
+        return True
+    try:
+        return (int(parts[1]), int(parts[2]), int(parts[3])) < (SCRYPT_N, SCRYPT_R, SCRYPT_P)
+    except ValueError:
+        return True

@@ -1,0 +1,291 @@
+"""The two database backends behind :class:`game.storage.Storage`: SQLite (default) and
+PostgreSQL (``BUILDAFACE_DB_URL``). Both take SQL written with ``?`` placeholders and return
+rows as tuples; ``transaction()`` groups statements into one atomic commit.
+
+SQLite: WAL journal, ``synchronous=FULL`` (a commit survives a power cut, not only a killed
+process), foreign keys on, ``secure_delete`` on (deleted rows are overwritten with zeros, so a
+deleted child does not linger in free pages). A file that is not ours is detected before
+anything is written to it (:func:`inspect_sqlite_file`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import sqlite3
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from game.storage.errors import (
+    DatabaseCorrupt,
+    ForeignDatabase,
+    StorageError,
+    StorageUnavailable,
+)
+from game.storage.migrations import APPLICATION, SQLITE_APPLICATION_ID
+
+log = logging.getLogger(__name__)
+
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+
+class Backend:
+    dialect: str = ""
+    description: str = ""
+
+    def execute(self, sql: str, params: Sequence[Any] = ()) -> list[tuple]:
+        raise NotImplementedError
+
+    def executemany(self, sql: str, rows: Sequence[Sequence[Any]]) -> None:
+        raise NotImplementedError
+
+    def transaction(self) -> contextlib.AbstractContextManager[None]:
+        raise NotImplementedError
+
+    def tables(self) -> set[str]:
+        raise NotImplementedError
+
+    def lock_for_migration(self) -> None:
+        """Inside a transaction: keep other processes from migrating at the same time."""
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+
+# --------------------------------------------------------------------------------------- SQLite
+
+
+def inspect_sqlite_file(path: Path) -> None:
+    """Raise :class:`DatabaseCorrupt` or :class:`ForeignDatabase` when ``path`` exists and is
+    not a usable buildaface database. Opens read-only: never changes the file."""
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        return
+    if size == 0:
+        return
+    with open(path, "rb") as fh:
+        header = fh.read(len(SQLITE_HEADER))
+    if header != SQLITE_HEADER:
+        raise ForeignDatabase(path, "the file is not an SQLite database")
+    try:
+        con = sqlite3.connect(f"{path.as_uri()}?mode=ro", uri=True, timeout=10)
+    except sqlite3.Error as exc:
+        raise DatabaseCorrupt(path, f"it cannot be opened ({exc})") from exc
+    try:
+        check = [r[0] for r in con.execute("PRAGMA quick_check").fetchall()]
+        if check != ["ok"]:
+            raise DatabaseCorrupt(path, "integrity check failed: " + "; ".join(check[:3]))
+        tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if not tables:
+            return
+        app_id = con.execute("PRAGMA application_id").fetchone()[0]
+        if "buildaface_meta" not in tables:
+            raise ForeignDatabase(path, f"it holds other tables ({', '.join(sorted(tables)[:4])})")
+        row = con.execute("SELECT value FROM buildaface_meta WHERE key='application'").fetchone()
+        if row is None or row[0] != APPLICATION or app_id not in (0, SQLITE_APPLICATION_ID):
+            raise ForeignDatabase(path, "it belongs to another application")
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseCorrupt(path, f"it cannot be read ({exc})") from exc
+    finally:
+        con.close()
+
+
+class SqliteBackend(Backend):
+    dialect = "sqlite"
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.description = str(self.path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._lock = threading.RLock()
+        self._depth = 0
+        try:
+            self._con = sqlite3.connect(
+                self.path, isolation_level=None, check_same_thread=False, timeout=15
+            )
+            self._con.execute("PRAGMA foreign_keys = ON")
+            self._con.execute("PRAGMA busy_timeout = 15000")
+            mode = self._con.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+            if mode.lower() != "wal":
+                log.warning("%s: WAL journal unavailable (got %s)", self.path, mode)
+            self._con.execute("PRAGMA synchronous = FULL")
+            self._con.execute("PRAGMA secure_delete = ON")
+            if self._con.execute("PRAGMA application_id").fetchone()[0] == 0:
+                self._con.execute(f"PRAGMA application_id = {SQLITE_APPLICATION_ID}")
+        except sqlite3.DatabaseError as exc:
+            raise DatabaseCorrupt(self.path, f"it cannot be opened ({exc})") from exc
+
+    def execute(self, sql: str, params: Sequence[Any] = ()) -> list[tuple]:
+        with self._lock:
+            try:
+                return self._con.execute(sql, tuple(params)).fetchall()
+            except sqlite3.OperationalError as exc:
+                if "locked" in str(exc) or "disk" in str(exc):
+                    raise StorageUnavailable(f"{self.path}: {exc}") from exc
+                raise
+
+    def executemany(self, sql: str, rows: Sequence[Sequence[Any]]) -> None:
+        with self._lock:
+            self._con.executemany(sql, [tuple(r) for r in rows])
+
+    @contextlib.contextmanager
+    def transaction(self) -> Iterator[None]:
+        with self._lock:
+            if self._depth:
+                self._depth += 1
+                try:
+                    yield
+                finally:
+                    self._depth -= 1
+                return
+            self._con.execute("BEGIN IMMEDIATE")
+            self._depth = 1
+            try:
+                yield
+            except BaseException:
+                self._depth = 0
+                self._con.execute("ROLLBACK")
+                raise
+            self._depth = 0
+            self._con.execute("COMMIT")
+
+    def tables(self) -> set[str]:
+        rows = self.execute("SELECT name FROM sqlite_master WHERE type='table'")
+        return {r[0] for r in rows if not r[0].startswith("sqlite_")}
+
+    def checkpoint(self) -> None:
+        """Fold the WAL into the main file and truncate it (after deleting a child)."""
+        with self._lock:
+            self._con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+
+    def close(self) -> None:
+        with self._lock:
+            self._con.close()
+
+
+def set_aside(path: Path, reason: str) -> Path:
+    """Move ``path`` (and its -wal / -shm companions) to ``<name>.<reason>-<UTC time>``; the
+    data is kept for a person to look at, never deleted. Returns the new path."""
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    target = path.with_name(f"{path.name}.{reason}-{stamp}")
+    n = 1
+    while target.exists():
+        n += 1
+        target = path.with_name(f"{path.name}.{reason}-{stamp}-{n}")
+    for suffix in ("-wal", "-shm", "-journal"):
+        companion = path.with_name(path.name + suffix)
+        if companion.exists():
+            os.replace(companion, target.with_name(target.name + suffix))
+    os.replace(path, target)
+    return target
+
+
+# ----------------------------------------------------------------------------------- PostgreSQL
+
+
+def _psycopg():
+    try:
+        import psycopg
+    except ImportError as exc:  # pragma: no cover - psycopg is a declared dependency
+        raise StorageError(
+            "BUILDAFACE_DB_URL names a PostgreSQL database but psycopg is not installed: "
+            "pip install 'psycopg[binary]'"
+        ) from exc
+    return psycopg
+
+
+def redact_url(url: str) -> str:
+    """``url`` without its password (for messages and logs)."""
+    if "@" not in url or "://" not in url:
+        return url
+    scheme, rest = url.split("://", 1)
+    creds, host = rest.rsplit("@", 1)
+    user = creds.split(":", 1)[0]
+    return f"{scheme}://{user}@{host}"
+
+
+class PostgresBackend(Backend):
+    dialect = "postgresql"
+
+    def __init__(self, url: str, connect_timeout: float = 10.0) -> None:
+        psycopg = _psycopg()
+        self.url = url
+        self.description = redact_url(url)
+        self._lock = threading.RLock()
+        self._psycopg = psycopg
+        try:
+            self._con = psycopg.connect(
+                url, autocommit=True, connect_timeout=max(1, int(connect_timeout))
+            )
+        except psycopg.Error as exc:
+            raise StorageUnavailable(
+                f"cannot reach the database {self.description}: {str(exc).strip()}"
+            ) from exc
+        self._tx = None
+        self.schema = self.execute("SELECT current_schema()")[0][0]
+        if self.schema is None:
+            raise StorageError(
+                f"{self.description}: no schema to create tables in (check search_path)"
+            )
+
+    @staticmethod
+    def _sql(sql: str) -> str:
+        return sql.replace("?", "%s")
+
+    def execute(self, sql: str, params: Sequence[Any] = ()) -> list[tuple]:
+        with self._lock:
+            try:
+                cur = self._con.execute(self._sql(sql), tuple(params))
+            except self._psycopg.OperationalError as exc:
+                raise StorageUnavailable(f"{self.description}: {str(exc).strip()}") from exc
+            if cur.description is None:
+                return []
+            return [tuple(bytes(v) if isinstance(v, memoryview) else v for v in r) for r in cur]
+
+    def executemany(self, sql: str, rows: Sequence[Sequence[Any]]) -> None:
+        with self._lock:
+            with self._con.cursor() as cur:
+                cur.executemany(self._sql(sql), [tuple(r) for r in rows])
+
+    @contextlib.contextmanager
+    def transaction(self) -> Iterator[None]:
+        with self._lock:
+            try:
+                with self._con.transaction():
+                    yield
+            except self._psycopg.OperationalError as exc:
+                raise StorageUnavailable(f"{self.description}: {str(exc).strip()}") from exc
+
+    def tables(self) -> set[str]:
+        rows = self.execute(
+            "SELECT table_name FROM information_schema.tables WHERE table_schema = ?",
+            (self.schema,),
+        )
+        return {r[0] for r in rows}
+
+    def lock_for_migration(self) -> None:
+        # One migrating process at a time per database (kiosks and laptops start together).
+        self.execute("SELECT pg_advisory_xact_lock(?)", (0x42464143,))
+
+    def check_ours(self) -> None:
+        tables = self.tables()
+        if tables and "buildaface_meta" not in tables:
+            raise ForeignDatabase(
+                self.description,
+                f"schema '{self.schema}' already holds other tables "
+                f"({', '.join(sorted(tables)[:4])}); point BUILDAFACE_DB_URL at an empty "
+                "database or schema",
+            )
+        if tables:
+            row = self.execute("SELECT value FROM buildaface_meta WHERE key='application'")
+            if not row or row[0][0] != APPLICATION:
+                raise ForeignDatabase(self.description, "it belongs to another application")
+
+    def close(self) -> None:
+        with self._lock:
+            self._con.close()
