@@ -1,0 +1,68 @@
+"""An avatar's features: a character's posed semantic points in the front view (DESIGN §5).
+
+The same features as for a real face, relative to the character's own neutral (its rest pose)
+and scaled by the character's own range (how far its preset poses move each feature), so a
+cartoon's big eyes or wide mouth do not bias the comparison with a child's face."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from analysis.features import Neutral, range_from_samples, raw_features
+from analysis.layouts import points_array
+from engine.character import Character
+from engine.pose import Pose
+from engine.solve import solve
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """What a face is scored against: relative features (F,) (in the avatar's R/L)."""
+
+    relative: np.ndarray
+    name: str = ""
+    raw: np.ndarray | None = None
+
+
+def front_points(points: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Posed semantic points (name -> (3,) model space, y up, face toward +z) -> (S, 2) (x, y)
+    as seen from the front."""
+    return points_array(points)
+
+
+class AvatarFeatures:
+    """Features of one character. ``presets`` (name -> Pose) give its range; without them the
+    human range is used."""
+
+    def __init__(self, character: Character, presets: Mapping[str, Pose] | None = None):
+        self.character = character
+        self.neutral_raw = raw_features(front_points(character.semantic_points(None)), y_down=False)
+        self._cache: dict[int, np.ndarray] = {}
+        samples = [self.raw_pose(p) for p in (presets or {}).values()]
+        scale = range_from_samples(self.neutral_raw, samples) if samples else None
+        base = Neutral.prior()
+        self.neutral = Neutral(self.neutral_raw, base.scale if scale is None else scale, "avatar")
+
+    def raw_joints(self, joints: np.ndarray) -> np.ndarray:
+        """Raw features (F,) of the character posed with joints (J, 3)."""
+        return raw_features(front_points(self.character.semantic_points(joints)), y_down=False)
+
+    def raw_pose(self, pose: Pose) -> np.ndarray:
+        key = id(pose)
+        if key not in self._cache:
+            self._cache[key] = self.raw_joints(solve(self.character.rig, pose))
+        return self._cache[key]
+
+    def relative_joints(self, joints: np.ndarray) -> np.ndarray:
+        return self.neutral.relative(self.raw_joints(joints))
+
+    def target(self, pose: Pose, name: str | None = None) -> Target:
+        raw = self.raw_pose(pose)
+        return Target(self.neutral.relative(raw), name if name is not None else pose.name, raw)
+
+    def target_joints(self, joints: np.ndarray, name: str = "") -> Target:
+        raw = self.raw_joints(joints)
+        return Target(self.neutral.relative(raw), name, raw)

@@ -1,0 +1,292 @@
+"""Face detection and landmarks: dlib's frontal HOG detector + the 68-point shape model,
+detect-then-track (DESIGN §5).
+
+``FaceTracker.update(frame)`` runs the full-frame detector only when no face is tracked or
+every ``redetect_every`` frames; otherwise it crops around the last landmarks and runs only the
+landmark model there (under a millisecond with dlib). Every ``verify_every`` tracked frames the
+detector confirms the face in a small window around the track (a few ms), so a face that left
+is dropped instead of being "tracked" on the background. With several faces in view the
+largest is taken, ties going to the most central (``pick_face``).
+
+Any landmark model with the ``Landmarker`` shape can replace dlib's (analysis.onnx_models)."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from analysis._deps import dlib_model_path, require_dlib
+from analysis.layouts import semantic_points
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class Face:
+    """One face in one frame (image pixels, y down).
+
+    ``box`` (4,) x0, y0, x1, y1 the detector-style face box; ``landmarks`` (N, 2) in ``layout``;
+    ``points`` (S, 2) semantic points (SEMANTIC_POINTS order); ``detected``: this frame ran the
+    full detector (False: tracked)."""
+
+    box: np.ndarray
+    landmarks: np.ndarray
+    layout: str
+    points: np.ndarray
+    detected: bool = False
+
+    @property
+    def width(self) -> float:
+        return float(self.box[2] - self.box[0])
+
+
+class Detector(Protocol):
+    def detect(self, grey: np.ndarray) -> np.ndarray:
+        """Face boxes (K, 4) x0, y0, x1, y1 in the pixels of ``grey`` (H, W) uint8."""
+        ...
+
+
+class Landmarker(Protocol):
+    layout: str
+
+    def landmarks(self, frame: np.ndarray, grey: np.ndarray, box: np.ndarray) -> np.ndarray:
+        """Landmarks (N, 2) in frame pixels for the face in ``box`` (4,); frame BGR (H, W, 3),
+        grey (H, W), both uint8."""
+        ...
+
+
+class DlibDetector:
+    """dlib's frontal HOG face detector. ``max_width``: larger frames are shrunk first (speed);
+    ``upsample``: dlib's pyramid upsampling (finds faces below ~80 px at a cost)."""
+
+    def __init__(self, upsample: int = 0, max_width: int = 640):
+        dlib = require_dlib()
+        self._detector = dlib.get_frontal_face_detector()
+        self.upsample = upsample
+        self.max_width = max_width
+
+    def detect(self, grey: np.ndarray) -> np.ndarray:
+        scale = 1.0
+        if self.max_width and grey.shape[1] > self.max_width:
+            scale = self.max_width / grey.shape[1]
+            grey = cv2.resize(grey, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+        rects = self._detector(np.ascontiguousarray(grey), self.upsample)
+        boxes = np.array(
+            [[r.left(), r.top(), r.right(), r.bottom()] for r in rects], dtype=np.float64
+        ).reshape(-1, 4)
+        return boxes / scale
+
+
+class DlibLandmarker:
+    """dlib's 68-point shape predictor (ibug68 layout) from face-recognition-models.
+
+    Its training data (iBUG 300-W) restricts commercial use; see the README."""
+
+    layout = "ibug68"
+
+    def __init__(self, model_path: str | None = None):
+        dlib = require_dlib()
+        path = model_path or str(dlib_model_path())
+        try:
+            self._predictor = dlib.shape_predictor(path)
+        except RuntimeError as exc:
+            raise ValueError(f"{path}: not a dlib shape predictor model ({exc})") from exc
+        self._rect = dlib.rectangle
+
+    def landmarks(self, frame: np.ndarray, grey: np.ndarray, box: np.ndarray) -> np.ndarray:
+        x0, y0, x1, y1 = (int(round(v)) for v in box)
+        shape = self._predictor(grey, self._rect(x0, y0, x1, y1))
+        return np.array([(p.x, p.y) for p in shape.parts()], dtype=np.float64)
+
+
+def pick_face(boxes: np.ndarray, width: int, height: int) -> int:
+    """Index of the face to follow among boxes (K, 4): the largest, weighed down by distance
+    from the frame centre (a face at a corner needs to be ~1.5x larger to win)."""
+    b = np.asarray(boxes, dtype=np.float64)
+    area = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+    centre = 0.5 * (b[:, :2] + b[:, 2:])
+    off = np.hypot(centre[:, 0] - width / 2, centre[:, 1] - height / 2)
+    off /= 0.5 * np.hypot(width, height)
+    return int(np.argmax(area * (1.0 - 0.35 * off)))
+
+
+def iou(a: np.ndarray, b: np.ndarray) -> float:
+    x0, y0 = max(a[0], b[0]), max(a[1], b[1])
+    x1, y1 = min(a[2], b[2]), min(a[3], b[3])
+    inter = max(x1 - x0, 0.0) * max(y1 - y0, 0.0)
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return float(inter / union) if union > 0 else 0.0
+
+
+def _bbox(points: np.ndarray) -> np.ndarray:
+    return np.concatenate([points.min(axis=0), points.max(axis=0)])
+
+
+class FaceTracker:
+    """Detect-then-track a single face (see the module docstring).
+
+    ``redetect_every``: a full-frame detection every N frames even while tracking (catches a
+    larger or more central face); ``verify_every``: confirm the tracked face with the detector
+    in a window around it every N frames; ``max_misses``: failed confirmations in a row before
+    the track is dropped."""
+
+    def __init__(
+        self,
+        detector: Detector | None = None,
+        landmarker: Landmarker | None = None,
+        redetect_every: int = 30,
+        verify_every: int = 4,
+        max_misses: int = 1,
+        verify_face_px: int = 96,
+    ):
+        self.detector = detector or DlibDetector()
+        self.landmarker = landmarker or DlibLandmarker()
+        self.redetect_every = max(int(redetect_every), 1)
+        self.verify_every = max(int(verify_every), 1)
+        self.max_misses = max(int(max_misses), 1)
+        self.verify_face_px = verify_face_px
+        self.reset()
+        # statistics (benchmarks, tests)
+        self.full_detections = 0
+        self.verifications = 0
+
+    def reset(self) -> None:
+        self._landmarks: np.ndarray | None = None
+        self._box_from_lm = np.array([0.0, 0.0, 0.0, 0.0])  # box - landmark bbox, / lm size
+        self._since_detect = 0
+        self._misses = 0
+
+    @property
+    def tracking(self) -> bool:
+        return self._landmarks is not None
+
+    # --- steps ----------------------------------------------------------------------------
+    def _full_detect(self, grey: np.ndarray) -> np.ndarray | None:
+        self.full_detections += 1
+        boxes = self.detector.detect(grey)
+        if len(boxes) == 0:
+            return None
+        return boxes[pick_face(boxes, grey.shape[1], grey.shape[0])]
+
+    def _verify(self, grey: np.ndarray, box: np.ndarray) -> np.ndarray | None:
+        """The detector's box near ``box``, looked for in a window ~2.4x the face, scaled so the
+        face is ~verify_face_px wide; None when the face is not there."""
+        self.verifications += 1
+        h, w = grey.shape
+        size = box[2] - box[0]
+        cx, cy = 0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3])
+        half = 1.2 * size
+        x0, y0 = int(max(cx - half, 0)), int(max(cy - half, 0))
+        x1, y1 = int(min(cx + half, w)), int(min(cy + half, h))
+        if x1 - x0 < 16 or y1 - y0 < 16:
+            return None
+        roi = grey[y0:y1, x0:x1]
+        scale = float(np.clip(self.verify_face_px / max(size, 1.0), 0.25, 2.5))
+        roi = cv2.resize(roi, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
+        boxes = self.detector.detect(roi)
+        if len(boxes) == 0:
+            return None
+        boxes = boxes / scale + np.array([x0, y0, x0, y0])
+        overlaps = [iou(b, box) for b in boxes]
+        best = int(np.argmax(overlaps))
+        return boxes[best] if overlaps[best] > 0.3 else None
+
+    def _landmarks_in(self, frame, grey, box) -> np.ndarray:
+        return self.landmarker.landmarks(frame, grey, box)
+
+    def _remember(self, box: np.ndarray, landmarks: np.ndarray) -> None:
+        lb = _bbox(landmarks)
+        size = np.maximum(lb[2:] - lb[:2], 1.0)
+        self._box_from_lm = (box - lb) / np.concatenate([size, size])
+        self._landmarks = landmarks
+
+    def _predicted_box(self) -> np.ndarray:
+        lb = _bbox(self._landmarks)
+        size = np.maximum(lb[2:] - lb[:2], 1.0)
+        return lb + self._box_from_lm * np.concatenate([size, size])
+
+    @staticmethod
+    def _plausible(landmarks: np.ndarray, box: np.ndarray, shape) -> bool:
+        if not np.all(np.isfinite(landmarks)):
+            return False
+        size = box[2] - box[0]
+        if size < 12:
+            return False
+        lb = _bbox(landmarks)
+        lw, lh = lb[2] - lb[0], lb[3] - lb[1]
+        # a collapsed or exploded shape is not a face
+        if not (0.5 * size < lw < 1.8 * size and 0.5 * size < lh < 1.9 * size):
+            return False
+        h, w = shape[:2]
+        centre = 0.5 * (lb[:2] + lb[2:])
+        return -0.25 * w < centre[0] < 1.25 * w and -0.25 * h < centre[1] < 1.25 * h
+
+    # --- the public step ------------------------------------------------------------------
+    def update(self, frame: np.ndarray, grey: np.ndarray | None = None) -> Face | None:
+        """The tracked face in ``frame`` (BGR (H, W, 3) uint8), or None."""
+        if grey is None:
+            grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
+        detected = False
+        box = None
+        if self.tracking:
+            self._since_detect += 1
+            if self._since_detect >= self.redetect_every:
+                box = self._full_detect(grey)
+                detected = box is not None
+                self._since_detect = 0
+                if box is None:
+                    self._drop("the periodic detection found no face")
+            else:
+                box = self._predicted_box()
+                if self._since_detect % self.verify_every == 0:
+                    found = self._verify(grey, box)
+                    if found is not None:
+                        box, self._misses = found, 0
+                    else:
+                        self._misses += 1
+                        if self._misses >= self.max_misses:
+                            self._drop("the face left the tracking window")
+                            box = None
+        if box is None:
+            box = self._full_detect(grey)
+            self._since_detect = 0
+            if box is None:
+                return None
+            detected = True
+        landmarks = self._landmarks_in(frame, grey, box)
+        if not self._plausible(landmarks, box, grey.shape):
+            self._drop("implausible landmarks")
+            return None
+        if detected:
+            self._misses = 0
+        self._remember(box, landmarks)
+        points = semantic_points(landmarks, self.landmarker.layout)
+        return Face(box, landmarks, self.landmarker.layout, points, detected)
+
+    def _drop(self, why: str) -> None:
+        if self.tracking:
+            log.debug("face track dropped: %s", why)
+        self._landmarks = None
+        self._misses = 0
+
+    def detect_all(self, frame: np.ndarray) -> list[Face]:
+        """Every face in a still image (no tracking state touched), largest first."""
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
+        faces = []
+        for box in self.detector.detect(grey):
+            lm = self.landmarker.landmarks(frame, grey, box)
+            faces.append(
+                Face(
+                    box,
+                    lm,
+                    self.landmarker.layout,
+                    semantic_points(lm, self.landmarker.layout),
+                    True,
+                )
+            )
+        faces.sort(key=lambda f: -f.width)
+        return faces

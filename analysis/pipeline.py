@@ -1,0 +1,228 @@
+"""The live analysis pipeline: frame -> face -> semantic points -> features -> gate -> Score.
+
+``Analyzer`` is what the game holds during a webcam session::
+
+    analyzer = Analyzer(mirrored=True)              # dlib detect-then-track by default
+    analyzer.set_target(avatar.target(pose))        # what the child should copy
+    analyzer.start_calibration()                    # "make a calm face" (optional)
+    result = analyzer.poll(source, t)               # None when the camera has no new frame
+    result.gate        # Gate.NO_FACE / Gate.LOOK_AT_CAMERA / Gate.OK
+    result.score       # a Score (only when gate is OK and a target is set)
+
+Time ``t`` (seconds) is passed in; the analyzer never reads a clock."""
+
+from __future__ import annotations
+
+import enum
+import logging
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from analysis.avatar import Target
+from analysis.faces import Face, FaceTracker
+from analysis.features import Calibration, Neutral, as_dict, raw_features
+from analysis.filters import OneEuroFilter
+from analysis.headpose import HeadPose, head_pose
+from analysis.scoring import Score, compare
+
+log = logging.getLogger(__name__)
+
+
+class Gate(enum.Enum):
+    NO_FACE = "no face"
+    LOOK_AT_CAMERA = "look at the camera"
+    OK = "ok"
+
+    @property
+    def message(self) -> str:
+        return {
+            Gate.NO_FACE: "I can't see your face yet. Come in front of the camera!",
+            Gate.LOOK_AT_CAMERA: "Look at the camera",
+            Gate.OK: "",
+        }[self]
+
+
+@dataclass(frozen=True)
+class GateLimits:
+    """Head pose limits (degrees) beyond which a frame is not scored."""
+
+    yaw: float = 25.0
+    pitch: float = 25.0
+    roll: float = 30.0
+
+    def allows(self, pose: HeadPose) -> bool:
+        vals = (pose.yaw, pose.pitch, pose.roll)
+        if not all(np.isfinite(vals)):
+            return False
+        return (
+            abs(pose.yaw) <= self.yaw
+            and abs(pose.pitch) <= self.pitch
+            and abs(pose.roll) <= self.roll
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class FrameResult:
+    """What one frame gave. ``raw`` and ``relative`` are features (F,) in FEATURES order (after
+    smoothing), None without a face; ``emotions`` only with a classifier; ``score`` only when the
+    gate is OK and a target is set; ``calibration`` the progress 0..1 while calibrating."""
+
+    gate: Gate
+    t: float
+    face: Face | None = None
+    head_pose: HeadPose | None = None
+    raw: np.ndarray | None = None
+    relative: np.ndarray | None = None
+    emotions: dict[str, float] | None = None
+    score: Score | None = None
+    calibration: float | None = None
+
+    @property
+    def landmarks(self) -> np.ndarray | None:
+        return None if self.face is None else self.face.landmarks
+
+    @property
+    def points(self) -> np.ndarray | None:
+        return None if self.face is None else self.face.points
+
+    def as_dict(self) -> dict:
+        out: dict = {"gate": self.gate.value, "t": round(self.t, 4)}
+        if self.face is not None:
+            out["face"] = {
+                "box": [round(float(v), 1) for v in self.face.box],
+                "layout": self.face.layout,
+                "landmarks": np.round(self.face.landmarks, 1).tolist(),
+            }
+        if self.head_pose is not None:
+            out["head_pose"] = self.head_pose.as_dict()
+        if self.raw is not None:
+            out["features"] = as_dict(self.raw)
+        if self.relative is not None:
+            out["relative"] = as_dict(self.relative)
+        if self.emotions is not None:
+            out["emotions"] = {k: round(v, 4) for k, v in self.emotions.items()}
+        if self.score is not None:
+            out["score"] = self.score.as_dict()
+        return out
+
+
+class Analyzer:
+    """Frames in, FrameResults out (see the module docstring).
+
+    - ``tracker``: a FaceTracker (dlib by default; give it an OnnxLandmarker to swap models);
+    - ``classifier``: an optional OnnxClassifier (emotion probabilities);
+    - ``neutral``: the subject's Neutral (prior by default; ``start_calibration`` replaces it);
+    - ``mirrored``: how the preview is shown, which decides how sides are paired (scoring);
+    - ``smoothing``: One Euro filtering of features and head pose over time (off for stills)."""
+
+    def __init__(
+        self,
+        tracker: FaceTracker | None = None,
+        classifier=None,
+        neutral: Neutral | None = None,
+        mirrored: bool = True,
+        smoothing: bool = True,
+        limits: GateLimits | None = None,
+        target: Target | None = None,
+        min_cutoff: float = 1.5,
+        beta: float = 2.0,
+        fps_guess: float = 30.0,
+    ):
+        self.tracker = tracker or FaceTracker()
+        self.classifier = classifier
+        self.neutral = neutral or Neutral.prior()
+        self.mirrored = mirrored
+        self.smoothing = smoothing
+        self.limits = limits or GateLimits()
+        self.target = target
+        self._feature_filter = OneEuroFilter(min_cutoff, beta)
+        self._pose_filter = OneEuroFilter(min_cutoff, 0.05)
+        self._calibration: Calibration | None = None
+        self._frames = 0
+        self._fps_guess = fps_guess
+
+    # --- settings -------------------------------------------------------------------------
+    def set_target(self, target: Target | None) -> None:
+        self.target = target
+
+    def set_neutral(self, neutral: Neutral) -> None:
+        self.neutral = neutral
+
+    def start_calibration(self, frames: int = 30) -> None:
+        """Collect ``frames`` good frames of a calm face; their median becomes the neutral."""
+        self._calibration = Calibration(frames)
+
+    @property
+    def calibrating(self) -> bool:
+        return self._calibration is not None
+
+    def reset(self) -> None:
+        self.tracker.reset()
+        self._feature_filter.reset()
+        self._pose_filter.reset()
+
+    # --- frames ---------------------------------------------------------------------------
+    def poll(self, source, t: float | None = None) -> FrameResult | None:
+        """Read the source; None when it has no new frame (check ``source.state``)."""
+        frame = source.read()
+        return None if frame is None else self.process(frame, t)
+
+    def process(self, frame: np.ndarray, t: float | None = None) -> FrameResult:
+        """Analyze one BGR frame (H, W, 3) uint8 taken at time ``t`` seconds."""
+        self._frames += 1
+        t = float(self._frames / self._fps_guess if t is None else t)
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
+        face = self.tracker.update(frame, grey)
+        if face is None:
+            self._feature_filter.reset()
+            self._pose_filter.reset()
+            return FrameResult(Gate.NO_FACE, t, calibration=self._progress())
+        h, w = grey.shape[:2]
+        pose = head_pose(face.points, w, h)
+        raw = raw_features(face.points)
+        if self.smoothing:
+            raw = self._feature_filter(raw, t)
+            if all(np.isfinite((pose.yaw, pose.pitch, pose.roll))):
+                yaw, pitch, roll = self._pose_filter(np.array([pose.yaw, pose.pitch, pose.roll]), t)
+                pose = HeadPose(float(yaw), float(pitch), float(roll))
+        emotions = None
+        if self.classifier is not None:
+            emotions = self.classifier.classify(
+                frame if frame.ndim == 3 else cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR), face.box
+            )
+        if not self.limits.allows(pose):
+            return FrameResult(Gate.LOOK_AT_CAMERA, t, face, pose, raw, None, emotions,
+                               calibration=self._progress())  # fmt: skip
+        if self._calibration is not None:
+            self._calibration.add(raw)
+            if self._calibration.done:
+                self.neutral = self._calibration.result()
+                log.info("neutral calibrated from %d frames", self._calibration.frames)
+                self._calibration = None
+        relative = self.neutral.relative(raw)
+        score = None
+        if self.target is not None and self._calibration is None:
+            score = compare(relative, self.target.relative, self.mirrored)
+        return FrameResult(Gate.OK, t, face, pose, raw, relative, emotions, score, self._progress())
+
+    def _progress(self) -> float | None:
+        return None if self._calibration is None else self._calibration.progress
+
+
+def analyze_image(
+    image: np.ndarray,
+    tracker: FaceTracker | None = None,
+    neutral: Neutral | None = None,
+    classifier=None,
+    target: Target | None = None,
+    mirrored: bool = False,
+) -> FrameResult:
+    """One still photo (BGR (H, W, 3) uint8): no smoothing, no tracking state kept."""
+    analyzer = Analyzer(tracker, classifier, neutral, mirrored, smoothing=False, target=target)
+    analyzer.tracker.reset()
+    try:
+        return analyzer.process(image, 0.0)
+    finally:
+        analyzer.tracker.reset()
