@@ -1,0 +1,466 @@
+"""The App: pygame, the window (windowed, fullscreen, kiosk), the clock and a scene stack.
+
+- ``push`` / ``pop`` / ``replace`` / ``reset`` manage the stack; an overlay scene (``opaque =
+  False``) is drawn over the scenes beneath it, only the top scene gets input.
+- ``step(dt)`` runs fixed-rate updates (``UPDATE_HZ``) for the time passed in and draws once:
+  update and draw are separate, and time is always passed in (tests drive ``step`` directly).
+- Kiosk: no exit by keys or window controls; a long press (3 s) on any screen corner opens the
+  PIN pad; PIN success calls :meth:`App.open_therapist_area`, which pushes the scene factory
+  registered in :data:`THERAPIST_AREA` (the storage layer registers the real one) or a small
+  built-in fallback. Idle for ``settings.idle_minutes`` returns to the attract screen.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pygame
+
+from game import i18n
+from game.eventlog import EventLog, JsonLinesEventLog
+from game.input import CANCEL, DOWN, MOVE, UP, InputAdapter, Key, Pointer, Wheel
+from game.settings import Settings, load_settings, save_settings, settings_path, user_data_dir
+from game.sound import Sounds
+
+log = logging.getLogger(__name__)
+
+UPDATE_HZ = 60
+MAX_UPDATES_PER_STEP = 6
+CORNER_PX = 88
+CORNER_HOLD_S = 3.0
+
+# name -> factory(app) -> Scene. The storage layer registers "therapist" here.
+THERAPIST_AREA: dict[str, Callable] = {}
+
+
+def register_therapist_area(factory: Callable, name: str = "therapist") -> None:
+    """Register the scene factory that a successful kiosk PIN opens."""
+    THERAPIST_AREA[name] = factory
+
+
+class Scene:
+    """Base scene. Scenes get :class:`~game.input.Pointer`, ``Key`` and ``Wheel`` events from
+    the App; they never read pygame events or the wall clock themselves."""
+
+    opaque = True  # False: an overlay, the scene beneath is drawn first
+    name = "scene"
+
+    def __init__(self, app: App) -> None:
+        self.app = app
+        self.size = app.size
+
+    def enter(self) -> None:
+        """Called when the scene becomes the top of the stack (also after the one above pops)."""
+
+    def leave(self) -> None:
+        """Called when another scene covers it or it is removed."""
+
+    def layout(self, size: tuple[int, int]) -> None:
+        self.size = size
+
+    def pointer(self, ev: Pointer) -> None: ...
+
+    def key(self, ev: Key) -> None: ...
+
+    def wheel(self, ev: Wheel) -> None: ...
+
+    def update(self, dt: float) -> None: ...
+
+    def draw(self, surface: pygame.Surface) -> None: ...
+
+    def back(self) -> None:
+        """The child pressed "back" (or Escape outside the kiosk)."""
+        self.app.pop()
+
+
+class CharacterProvider:
+    """Where characters, presets and the sketch drawing come from (the content package).
+
+    Tests pass their own provider with the same four methods."""
+
+    def list(self) -> list[str]:
+        import content
+
+        return list(content.list_characters())
+
+    def load(self, character_id: str):
+        import content
+
+        return content.load_character(character_id)
+
+    def presets(self) -> list[str]:
+        import content
+
+        return list(content.PRESETS)
+
+    def preset(self, name: str):
+        import content
+
+        return content.load_preset(name)
+
+    def sketch_background(self, size: tuple[int, int]):
+        import content
+
+        return content.sketch_background(size)
+
+
+class App:
+    def __init__(
+        self,
+        size: tuple[int, int] = (1280, 720),
+        *,
+        fullscreen: bool = False,
+        kiosk: bool = False,
+        data_dir: Path | None = None,
+        event_log: EventLog | None = None,
+        settings: Settings | None = None,
+        provider: CharacterProvider | None = None,
+        wall_clock: Callable[[], float] = time.time,
+        gl: str = "offscreen",
+    ) -> None:
+        pygame.init()
+        self.kiosk = kiosk
+        self.fullscreen = fullscreen or kiosk
+        self.data_dir = Path(data_dir) if data_dir else user_data_dir()
+        self.wall_clock = wall_clock
+        self.settings_file = settings_path(self.data_dir)
+        self.settings = settings or load_settings(self.settings_file)
+        i18n.set_language(self.settings.language)
+        self.provider = provider or CharacterProvider()
+        self.gl_mode = gl
+        self.screen = self._open_window(size)
+        self.size = self.screen.get_size()
+        self.input = InputAdapter(self.size)
+        session = time.strftime("%Y%m%d-%H%M%S", time.localtime(wall_clock()))
+        self.event_log: EventLog = event_log or JsonLinesEventLog(
+            self.data_dir / "logs" / f"session-{session}.jsonl", wall_clock, session
+        )
+        self.sounds = Sounds(self.settings.sound)
+        self.scenes: list[Scene] = []
+        self.time = 0.0  # game time, advanced only by step(dt)
+        self.last_input = 0.0
+        self.running = True
+        self.frames = 0
+        self._accum = 0.0
+        self._corner: dict[str, tuple[float, float, float]] = {}  # pointer -> (x, y, t_down)
+        self._gl_context = None
+        self._views: dict = {}
+        self.state: dict = {"character": self.settings.character}
+        self.event_log.record("session_start", size=list(self.size), kiosk=kiosk)
+
+    # --- window -----------------------------------------------------------------------------
+    def _open_window(self, size) -> pygame.Surface:
+        pygame.display.set_caption("Build a Face")
+        flags = 0
+        if self.fullscreen:
+            flags |= pygame.FULLSCREEN
+            size = (0, 0)
+        screen = pygame.display.set_mode(size, flags)
+        if self.kiosk:
+            pygame.mouse.set_visible(True)
+        return screen
+
+    def resize(self, size: tuple[int, int]) -> None:
+        if not self.fullscreen:
+            self.screen = pygame.display.set_mode(size)
+        self.size = self.screen.get_size()
+        self.input.size = self.size
+        for s in self.scenes:
+            s.layout(self.size)
+
+    # --- the GL context shared by every avatar view ----------------------------------------
+    def gl_context(self):
+        """The offscreen moderngl context (made once), or None when GL is unavailable."""
+        if self._gl_context is None and self.gl_mode != "none":
+            try:
+                from engine.render import create_offscreen_context
+
+                self._gl_context = create_offscreen_context()
+            except Exception as exc:  # GLUnavailable or the renderer not installed yet
+                log.warning("3D renderer unavailable, using the simple preview: %s", exc)
+                self.gl_mode = "none"
+        return self._gl_context
+
+    # --- scene stack ---------------------------------------------------------------------------
+    @property
+    def top(self) -> Scene | None:
+        return self.scenes[-1] if self.scenes else None
+
+    def _cancel_pointers(self) -> None:
+        top = self.top
+        for ev in self.input.cancel_all(self.time):
+            if top is not None:
+                top.pointer(ev)
+        self._corner.clear()
+
+    def push(self, scene: Scene) -> Scene:
+        if self.top is not None:
+            self._cancel_pointers()
+            self.top.leave()
+        self.scenes.append(scene)
+        scene.layout(self.size)
+        scene.enter()
+        self.event_log.record("scene", name=scene.name, action="push")
+        return scene
+
+    def pop(self) -> Scene | None:
+        if not self.scenes:
+            return None
+        self._cancel_pointers()
+        scene = self.scenes.pop()
+        scene.leave()
+        if self.top is not None:
+            self.top.layout(self.size)
+            self.top.enter()
+            self.event_log.record("scene", name=self.top.name, action="back")
+        return scene
+
+    def replace(self, scene: Scene) -> Scene:
+        if self.scenes:
+            self._cancel_pointers()
+            self.scenes.pop().leave()
+        self.scenes.append(scene)
+        scene.layout(self.size)
+        scene.enter()
+        self.event_log.record("scene", name=scene.name, action="replace")
+        return scene
+
+    def reset(self, scene: Scene) -> Scene:
+        """Clear the whole stack and show ``scene``."""
+        self._cancel_pointers()
+        while self.scenes:
+            self.scenes.pop().leave()
+        return self.push(scene)
+
+    def find(self, cls) -> Scene | None:
+        return next((s for s in reversed(self.scenes) if isinstance(s, cls)), None)
+
+    # --- navigation helpers used by scenes --------------------------------------------------
+    def go_start(self) -> None:
+        from game.scenes.start import StartScene
+
+        self.reset(StartScene(self))
+
+    def go_attract(self) -> None:
+        from game.scenes.attract import AttractScene
+
+        self.state.pop("face", None)  # the face is cleared for the next child
+        self.reset(AttractScene(self))
+
+    def open_pin_pad(self) -> None:
+        from game.scenes.pin_pad import PinPadScene
+
+        if not isinstance(self.top, PinPadScene):
+            self.push(PinPadScene(self))
+
+    def open_therapist_area(self) -> Scene:
+        """Push the registered therapist area (or the built-in grown-ups fallback)."""
+        factory = THERAPIST_AREA.get("therapist")
+        if factory is None:
+            from game.scenes.grownups import GrownUpsScene
+
+            factory = GrownUpsScene
+        self.event_log.record("kiosk_unlock")
+        return self.push(factory(self))
+
+    def set_sound(self, on: bool) -> None:
+        self.sounds.set_enabled(on)
+        self.update_settings(sound=on)
+
+    def update_settings(self, **changes) -> None:
+        from dataclasses import replace
+
+        self.settings = replace(self.settings, **changes)
+        try:
+            save_settings(self.settings_file, self.settings)
+        except OSError as exc:
+            log.warning("settings not saved: %s", exc)
+
+    def quit(self) -> None:
+        """Leave the game (only from the grown-ups area in a kiosk)."""
+        self.running = False
+
+    # --- events -------------------------------------------------------------------------------
+    def handle(self, ev: pygame.event.Event) -> None:
+        if ev.type == pygame.QUIT:
+            if self.kiosk:
+                self.event_log.record("kiosk_locked_attempt", via="window")
+            else:
+                self.running = False
+            return
+        if ev.type == pygame.VIDEORESIZE and not self.fullscreen:
+            self.resize((ev.w, ev.h))
+            return
+        for item in self.input.translate(ev, self.time):
+            self.dispatch(item)
+
+    def dispatch(self, item) -> None:
+        """Deliver one adapted event to the top scene (kiosk gesture and idle bookkeeping)."""
+        top = self.top
+        if isinstance(item, Pointer):
+            if item.kind != MOVE or item.pressed:
+                self.last_input = self.time
+            if item.kind == DOWN:
+                self.event_log.record(
+                    "tap",
+                    x=round(item.x),
+                    y=round(item.y),
+                    id=item.id,
+                    scene=top.name if top else "",
+                )
+            self._track_corner(item)
+            if top is not None:
+                top.pointer(item)
+        elif isinstance(item, Key):
+            self.last_input = self.time
+            if self._blocked_key(item):
+                self.event_log.record("kiosk_locked_attempt", via="key", key=item.key)
+                return
+            if item.key == pygame.K_ESCAPE and top is not None:
+                top.back()
+                if not self.scenes:
+                    self.running = False
+                return
+            if item.key == pygame.K_F11 and not self.kiosk:
+                pygame.display.toggle_fullscreen()
+                return
+            if top is not None:
+                top.key(item)
+        elif isinstance(item, Wheel):
+            self.last_input = self.time
+            if top is not None:
+                top.wheel(item)
+
+    def _blocked_key(self, k: Key) -> bool:
+        """In a kiosk no key leaves the game: Escape, Alt+F4, Ctrl+Q/W, F11 are swallowed."""
+        if not self.kiosk:
+            return False
+        quitters = {
+            pygame.K_ESCAPE,
+            pygame.K_F4,
+            pygame.K_q,
+            pygame.K_w,
+            pygame.K_F11,
+            pygame.K_TAB,
+        }
+        return k.key in quitters or bool(
+            k.mod & (pygame.KMOD_ALT | pygame.KMOD_CTRL | pygame.KMOD_GUI)
+        )
+
+    def _in_corner(self, x: float, y: float) -> bool:
+        w, h = self.size
+        c = CORNER_PX
+        return (x < c or x > w - c) and (y < c or y > h - c)
+
+    def _track_corner(self, p: Pointer) -> None:
+        if p.kind == DOWN and self._in_corner(p.x, p.y):
+            self._corner[p.id] = (p.x, p.y, self.time)
+        elif p.kind == MOVE and p.id in self._corner and not self._in_corner(p.x, p.y):
+            self._corner.pop(p.id, None)
+        elif p.kind in (UP, CANCEL):
+            self._corner.pop(p.id, None)
+
+    def corner_progress(self) -> float:
+        """0..1: how far a held corner press is towards opening the PIN pad (drawn softly)."""
+        if not self._corner:
+            return 0.0
+        held = max(self.time - t for _x, _y, t in self._corner.values())
+        return min(1.0, held / CORNER_HOLD_S)
+
+    def _check_corner(self) -> None:
+        for pid, (x, y, t) in list(self._corner.items()):
+            if self.time - t >= CORNER_HOLD_S:
+                self._corner.pop(pid, None)
+                top = self.top
+                if top is not None:  # the scene below never sees this press as a tap
+                    top.pointer(Pointer(CANCEL, pid, x, y, self.time))
+                self.open_pin_pad()
+
+    # --- the loop -----------------------------------------------------------------------------
+    def step(self, dt: float, events: list | None = None) -> None:
+        """Handle ``events`` (pygame events), run fixed-rate updates for ``dt`` seconds, draw."""
+        for ev in events or ():
+            self.handle(ev)
+        self._accum += max(0.0, dt)
+        fixed = 1.0 / UPDATE_HZ
+        steps = 0
+        while self._accum >= fixed and steps < MAX_UPDATES_PER_STEP:
+            self._accum -= fixed
+            steps += 1
+            self.time += fixed
+            self._check_corner()
+            self._check_idle()
+            if self.top is not None:
+                self.top.update(fixed)
+        if steps == MAX_UPDATES_PER_STEP:
+            self._accum = 0.0  # a long stall: drop the backlog rather than spiral
+        self.draw()
+
+    def _check_idle(self) -> None:
+        if not self.kiosk:
+            return
+        from game.scenes.attract import AttractScene
+
+        idle_s = self.settings.idle_minutes * 60.0
+        if self.time - self.last_input >= idle_s and not isinstance(self.top, AttractScene):
+            self.event_log.record("idle_reset", idle_s=idle_s)
+            self.last_input = self.time
+            self.go_attract()
+
+    def draw(self) -> None:
+        first = len(self.scenes) - 1
+        while first > 0 and not self.scenes[first].opaque:
+            first -= 1
+        for scene in self.scenes[max(first, 0) :]:
+            scene.draw(self.screen)
+        self._draw_corner_hint()
+        self.frames += 1
+
+    def _draw_corner_hint(self) -> None:
+        prog = self.corner_progress()
+        if prog <= 0.15 or not self._corner:
+            return
+        from game.widgets.theme import ACCENT
+
+        x, y, _t = next(iter(self._corner.values()))
+        ring = pygame.Surface((120, 120), pygame.SRCALPHA)
+        import math
+
+        rect = ring.get_rect().inflate(-20, -20)
+        pygame.draw.arc(
+            ring, (*ACCENT, 200), rect, math.pi / 2, math.pi / 2 + 2 * math.pi * prog, 8
+        )
+        self.screen.blit(ring, (int(x) - 60, int(y) - 60))
+
+    def run(self, max_frames: int | None = None, on_first_frame: Callable | None = None) -> None:
+        """The real loop: 60 fps pacing with pygame's clock."""
+        clock = pygame.time.Clock()
+        if not self.scenes:
+            self.go_start()
+        last = time.perf_counter()
+        while self.running and self.scenes:
+            now = time.perf_counter()
+            dt, last = now - last, now
+            self.step(min(dt, 0.25), pygame.event.get())
+            pygame.display.flip()
+            if self.frames == 1 and on_first_frame is not None:
+                on_first_frame()
+            if max_frames is not None and self.frames >= max_frames:
+                break
+            clock.tick(60)
+        self.close()
+
+    def close(self) -> None:
+        self.event_log.record("session_end", frames=self.frames, game_time=round(self.time, 2))
+        self.event_log.close()
+        self._views.clear()
+        pygame.quit()
+
+    # --- screenshots -------------------------------------------------------------------------
+    def screenshot(self, path: Path) -> None:
+        self.draw()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        pygame.image.save(self.screen, str(path))

@@ -1,0 +1,205 @@
+"""Glue between the game and the renderer: one :class:`AvatarView` per avatar panel.
+
+The avatar is rendered **offscreen** (moderngl EGL context shared by the whole App) and the
+RGBA image is blitted into the pygame window, so pygame draws the 2D UI normally around and
+over it (docs/game.md explains the choice and the measurements). A frame is re-rendered only
+when the joints, the camera, the highlighted region or the size change.
+
+When no OpenGL context can be made (or the renderer is missing), a simple numpy point-splat
+preview keeps the game playable; the App logs why once.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pygame
+
+from engine import camera as cam
+
+log = logging.getLogger(__name__)
+
+FRONT_YAW, FRONT_PITCH = 0.0, 0.0
+PITCH_LIMIT = 60.0
+YAW_LIMIT = 80.0
+ZOOM = 0.8
+
+
+def rgba_to_surface(img: np.ndarray) -> pygame.Surface:
+    """(h, w, 4) uint8 RGBA → a per-pixel-alpha pygame Surface."""
+    img = np.ascontiguousarray(img)
+    h, w = img.shape[:2]
+    return pygame.image.frombuffer(img.tobytes(), (w, h), "RGBA").copy()
+
+
+class SoftwarePreview:
+    """A dependency-free stand-in for the renderer: skinned vertices splatted with a z-buffer
+    and Lambert shading. Same methods as the renderer that the game uses."""
+
+    def __init__(self, character, size=(512, 512)) -> None:
+        self.size = size
+        self.set_character(character)
+
+    def set_character(self, character) -> None:
+        self.character = character
+        self.colors = np.asarray(character.vertex_colors, np.float64)
+        self.normals = np.asarray(character.mesh.vertex_normals, np.float64)
+
+    def render(self, joints, camera, highlight=None, background=(0, 0, 0, 0)):
+        w, h = camera.width, camera.height
+        verts = self.character.posed_vertices(np.asarray(joints))
+        p = camera.project(verts)
+        eye = camera.eye
+        view_dir = eye - verts
+        view_dir /= np.linalg.norm(view_dir, axis=1, keepdims=True) + 1e-12
+        facing = np.einsum("vc,vc->v", self.normals, view_dir)
+        light = np.clip(0.55 + 0.45 * facing, 0.0, 1.0)
+        col = self.colors * light[:, None]
+        if highlight is not None and self.character.rig.skin is not None:
+            rig = self.character.rig
+            rows = rig.region_joints[highlight]
+            wsum = np.asarray(rig.skin.matrix[:, rows].sum(axis=1)).ravel()
+            glow = np.clip(wsum, 0, 1)[:, None]
+            col = col * (1 - 0.45 * glow) + np.array([1.0, 0.82, 0.43]) * 0.45 * glow
+        keep = (facing > -0.05) & (p[:, 0] >= 0) & (p[:, 0] < w) & (p[:, 1] >= 0) & (p[:, 1] < h)
+        order = np.argsort(-p[keep, 2])  # far first, near overwrite
+        xs = p[keep, 0][order].astype(int)
+        ys = p[keep, 1][order].astype(int)
+        cs = (np.clip(col[keep][order], 0, 1) * 255).astype(np.uint8)
+        img = np.zeros((h, w, 4), np.uint8)
+        img[:] = background
+        radius = max(1, int(round(w / 220)))
+        for dx in range(-radius, radius + 1):
+            for dy in range(-radius, radius + 1):
+                xx, yy = np.clip(xs + dx, 0, w - 1), np.clip(ys + dy, 0, h - 1)
+                img[yy, xx, :3] = cs
+                img[yy, xx, 3] = 255
+        return img
+
+    def pick(self, camera, px, py):
+        return None
+
+    def thumbnail(self, joints, size):
+        bounds = self.character.mesh.bounds
+        c = cam.three_quarter(bounds, size[0], size[1])
+        return self.render(joints, c)
+
+
+class AvatarView:
+    """The avatar panel's camera (yaw/pitch orbit around the head) and its cached image."""
+
+    def __init__(self, app, character, size=(512, 512)) -> None:
+        self.app = app
+        self.size = (max(16, int(size[0])), max(16, int(size[1])))
+        self.yaw, self.pitch = FRONT_YAW, FRONT_PITCH
+        self.character = character
+        self.backend = "software"
+        self._renderer = None
+        self._make_renderer()
+        self._key = None
+        self._surface: pygame.Surface | None = None
+        self.renders = 0
+
+    def _make_renderer(self) -> None:
+        ctx = self.app.gl_context() if self.app is not None else None
+        if ctx is not None:
+            try:
+                from engine.render import Renderer
+
+                self._renderer = Renderer(ctx, self.character, size=self.size)
+                self.backend = "gl"
+                return
+            except Exception as exc:  # the renderer failing must never stop the game
+                log.warning("renderer failed, using the simple preview: %s", exc)
+        self._renderer = SoftwarePreview(self.character, self.size)
+        self.backend = "software"
+
+    # --- camera ---------------------------------------------------------------------------
+    @property
+    def camera(self):
+        bounds = self.character.mesh.bounds
+        target, distance = cam.framing(bounds)
+        w, h = self.size
+        # framing() fits the bounding sphere in the height; a head fills a panel better closer,
+        # and a narrow panel needs the width to fit too.
+        fit = max(1.0, h / w)
+        return cam.orbit(target, distance * ZOOM * fit, self.yaw, self.pitch, w, h)
+
+    def orbit(self, dx_px: float, dy_px: float) -> None:
+        self.yaw = float(np.clip(self.yaw - dx_px * 0.35, -YAW_LIMIT, YAW_LIMIT))
+        self.pitch = float(np.clip(self.pitch + dy_px * 0.35, -PITCH_LIMIT, PITCH_LIMIT))
+
+    def face_front(self) -> None:
+        self.yaw, self.pitch = FRONT_YAW, FRONT_PITCH
+
+    @property
+    def is_front(self) -> bool:
+        return abs(self.yaw) < 0.5 and abs(self.pitch) < 0.5
+
+    # --- character and size ----------------------------------------------------------------
+    def set_character(self, character) -> None:
+        self.character = character
+        if hasattr(self._renderer, "set_character"):
+            self._renderer.set_character(character)
+        else:
+            self._make_renderer()
+        self._key = None
+
+    def resize(self, size) -> None:
+        size = (max(16, int(size[0])), max(16, int(size[1])))
+        if size == self.size:
+            return
+        self.size = size
+        if self.backend == "gl":
+            if hasattr(self._renderer, "resize"):
+                self._renderer.resize(*size)
+            else:
+                self._make_renderer()
+        self._key = None
+
+    # --- pixels -----------------------------------------------------------------------------
+    def surface(self, joints: np.ndarray, highlight: str | None = None) -> pygame.Surface:
+        """The avatar image for ``joints`` (J, 3) (cached while nothing changes)."""
+        joints = np.asarray(joints, np.float64)
+        key = (
+            joints.tobytes(),
+            round(self.yaw, 3),
+            round(self.pitch, 3),
+            highlight,
+            self.size,
+            id(self.character),
+        )
+        if key != self._key or self._surface is None:
+            img = self._renderer.render(
+                joints, self.camera, highlight=highlight, background=(0, 0, 0, 0)
+            )
+            self._surface = rgba_to_surface(img)
+            self._key = key
+            self.renders += 1
+        return self._surface
+
+    def image(self, joints, highlight=None) -> np.ndarray:
+        """(h, w, 4) uint8 RGBA of the current view (tests compare pixels with this)."""
+        return self._renderer.render(
+            np.asarray(joints, np.float64),
+            self.camera,
+            highlight=highlight,
+            background=(0, 0, 0, 0),
+        )
+
+    def pick_region(self, px: float, py: float) -> str | None:
+        """The region under panel pixel (px, py), or None."""
+        try:
+            hit = self._renderer.pick(self.camera, px, py)
+        except Exception as exc:
+            log.debug("pick failed: %s", exc)
+            return None
+        return getattr(hit, "region", None) if hit is not None else None
+
+    def thumbnail(self, joints, size=(160, 160)) -> pygame.Surface:
+        try:
+            img = self._renderer.thumbnail(np.asarray(joints, np.float64), size)
+        except TypeError:
+            img = self._renderer.thumbnail(np.asarray(joints, np.float64), size=size)
+        return rgba_to_surface(img)

@@ -1,0 +1,74 @@
+"""Shared scene base: a calm gradient background and a widget group that gets the pointers."""
+
+from __future__ import annotations
+
+import pygame
+
+from game.app import Scene
+from game.input import Pointer
+from game.widgets import theme
+from game.widgets.base import Group
+from game.widgets.button import Button
+
+
+def ui_scale(size: tuple[int, int]) -> float:
+    """1.0 at 1280×720; grows to 1.5 at 1920×1080; never shrinks below 0.9 (touch targets)."""
+    w, h = size
+    return max(0.9, min(1.5, min(w / 1280, h / 720)))
+
+
+class UIScene(Scene):
+    def __init__(self, app) -> None:
+        super().__init__(app)
+        self.ui = Group()
+        self._bg = None
+
+    def layout(self, size) -> None:
+        super().layout(size)
+        self.s = ui_scale(size)
+        self._bg = None
+        self.build()
+
+    def build(self) -> None:
+        """Create the widgets for ``self.size`` (called on every layout)."""
+
+    def px(self, v: float) -> int:
+        return int(round(v * self.s))
+
+    def button(self, rect, icon_name, on_tap=None, label="", **kw) -> Button:
+        b = Button(rect, icon_name, on_tap, label, app=self.app, **kw)
+        self.ui.add(b)
+        return b
+
+    def find_button(self, name: str) -> Button:
+        return next(w for w in self.ui.widgets if isinstance(w, Button) and w.name == name)
+
+    def pointer(self, ev: Pointer) -> None:
+        self.ui.pointer(ev)
+
+    def update(self, dt) -> None:
+        self.ui.update(dt)
+
+    def draw_background(self, surface) -> None:
+        if self._bg is None or self._bg.get_size() != surface.get_size():
+            self._bg = theme.vertical_gradient(surface.get_size(), theme.BG_TOP, theme.BG)
+        surface.blit(self._bg, (0, 0))
+
+    def draw(self, surface) -> None:
+        self.draw_background(surface)
+        self.ui.draw(surface)
+
+
+class Overlay(UIScene):
+    """A scene drawn over the one beneath it, which is dimmed softly."""
+
+    opaque = False
+
+    def draw(self, surface) -> None:
+        veil = pygame.Surface(surface.get_size(), pygame.SRCALPHA)
+        veil.fill((40, 60, 70, 110))
+        surface.blit(veil, (0, 0))
+        self.draw_card(surface)
+        self.ui.draw(surface)
+
+    def draw_card(self, surface) -> None: ...

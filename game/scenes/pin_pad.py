@@ -1,0 +1,49 @@
+"""The PIN pad scene (kiosk): opened by a 3 s corner press; the right PIN opens the therapist
+area, a wrong one just clears the dots (the game stays locked, nothing flashes)."""
+
+from __future__ import annotations
+
+import pygame
+
+from game.scenes.base import Overlay
+from game.widgets import theme
+from game.widgets.icons import icon
+from game.widgets.pinpad import PinPad
+
+
+class PinPadScene(Overlay):
+    name = "pin_pad"
+
+    def __init__(self, app) -> None:
+        self.attempts = 0
+        super().__init__(app)
+
+    def build(self) -> None:
+        self.ui.widgets.clear()
+        w, h = self.size
+        pw = min(self.px(420), w - 40)
+        ph = min(self.px(560), h - 40)
+        self.card = pygame.Rect(w // 2 - pw // 2, h // 2 - ph // 2, pw, ph)
+        self.pad = PinPad(self.card.inflate(-40, -40), self.submit, app=self.app)
+        self.ui.add(self.pad)
+        b = self.px(72)
+        self.button(
+            pygame.Rect(self.card.right - b // 2 - 8, self.card.top - b // 2 + 8, b, b),
+            "close",
+            self.app.pop,
+            name="close",
+            radius=b // 2,
+        )
+
+    def submit(self, digits: str) -> None:
+        if self.app.settings.check_pin(digits):
+            self.app.pop()
+            self.app.open_therapist_area()
+        else:
+            self.attempts += 1
+            self.app.event_log.record("kiosk_locked_attempt", via="pin")
+            self.app.sounds.play("soft")
+
+    def draw_card(self, surface) -> None:
+        img = icon("lock", self.px(44), theme.INK_SOFT)
+        surface.blit(img, img.get_rect(center=(self.card.centerx, self.card.top - self.px(36))))

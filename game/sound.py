@@ -1,0 +1,93 @@
+"""Gentle sound effects synthesized in code (numpy → pygame.mixer), toggleable.
+
+Soft sine tones with a slow attack and an exponential decay, low volume, pentatonic pitches:
+nothing harsh, nothing that sounds like a mistake. When no audio device exists the effects are
+silently off (the game never depends on sound)."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+RATE = 22050
+
+# name -> list of (frequency Hz, start s, duration s, gain)
+EFFECTS: dict[str, list[tuple[float, float, float, float]]] = {
+    "tap": [(659.3, 0.0, 0.12, 0.35)],
+    "draw": [(523.3, 0.0, 0.10, 0.2)],
+    "curve": [(587.3, 0.0, 0.22, 0.35), (784.0, 0.06, 0.25, 0.25)],
+    "edit": [(698.5, 0.0, 0.10, 0.25)],
+    "erase": [(440.0, 0.0, 0.18, 0.3), (392.0, 0.07, 0.2, 0.2)],
+    "save": [(523.3, 0.0, 0.2, 0.3), (659.3, 0.09, 0.2, 0.3), (784.0, 0.18, 0.35, 0.3)],
+    "preset": [(587.3, 0.0, 0.25, 0.3), (880.0, 0.08, 0.3, 0.2)],
+    "swap": [(440.0, 0.0, 0.15, 0.25), (587.3, 0.08, 0.2, 0.25)],
+    "soft": [(392.0, 0.0, 0.25, 0.2)],
+}
+
+
+def synthesize(notes: list[tuple[float, float, float, float]], rate: int = RATE) -> np.ndarray:
+    """Mono float32 samples in [-1, 1] for a list of (freq, start, duration, gain) notes."""
+    length = max(start + dur for _f, start, dur, _g in notes) + 0.05
+    out = np.zeros(int(length * rate), np.float64)
+    for freq, start, dur, gain in notes:
+        n = int(dur * rate)
+        t = np.arange(n) / rate
+        attack = np.minimum(1.0, t / 0.012)
+        env = attack * np.exp(-t * 5.0 / dur)
+        tone = np.sin(2 * np.pi * freq * t) + 0.15 * np.sin(4 * np.pi * freq * t)
+        i = int(start * rate)
+        out[i : i + n] += gain * env * tone
+    peak = np.abs(out).max()
+    if peak > 0.6:
+        out *= 0.6 / peak
+    return out.astype(np.float32)
+
+
+class Sounds:
+    """``play(name)`` plays one of :data:`EFFECTS` when enabled and a mixer is available."""
+
+    def __init__(self, enabled: bool = True, volume: float = 0.5) -> None:
+        self.enabled = enabled
+        self.volume = volume
+        self._sounds: dict = {}
+        self._ready: bool | None = None
+        self.played: list[str] = []  # names asked for while enabled (tests)
+
+    def _init(self) -> bool:
+        if self._ready is not None:
+            return self._ready
+        try:
+            import pygame
+
+            if not pygame.mixer.get_init():
+                pygame.mixer.init(frequency=RATE, size=-16, channels=2)
+            freq, _size, channels = pygame.mixer.get_init()
+            for name, notes in EFFECTS.items():
+                mono = synthesize(notes, freq)
+                pcm = (mono * 32767).astype(np.int16)
+                data = np.repeat(pcm[:, None], channels, axis=1) if channels > 1 else pcm
+                snd = pygame.sndarray.make_sound(np.ascontiguousarray(data))
+                snd.set_volume(self.volume)
+                self._sounds[name] = snd
+            self._ready = True
+        except Exception as exc:  # no audio device: the game plays silently
+            log.info("sound effects off: %s", exc)
+            self._ready = False
+        return self._ready
+
+    def play(self, name: str) -> None:
+        if not self.enabled:
+            return
+        self.played.append(name)
+        if self._init() and name in self._sounds:
+            self._sounds[name].play()
+
+    def set_enabled(self, on: bool) -> None:
+        self.enabled = on
+        if not on and self._ready:
+            import pygame
+
+            pygame.mixer.stop()
