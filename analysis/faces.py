@@ -2,7 +2,8 @@
 detect-then-track (DESIGN §5).
 
 ``FaceTracker.update(frame)`` runs the full-frame detector only when no face is tracked or
-every ``redetect_every`` frames; otherwise it crops around the last landmarks and runs only the
+every ``redetect_every`` frames; otherwise it moves the last landmarks by their median optical flow
+(pyramidal Lucas-Kanade, a fraction of a millisecond), crops around them and runs only the
 landmark model there (under a millisecond with dlib). Every ``verify_every`` tracked frames the
 detector confirms the face in a small window around the track (a few ms), so a face that left
 is dropped instead of being "tracked" on the background. With several faces in view the
@@ -156,6 +157,7 @@ class FaceTracker:
 
     def reset(self) -> None:
         self._landmarks: np.ndarray | None = None
+        self._prev_grey: np.ndarray | None = None
         self._box_from_lm = np.array([0.0, 0.0, 0.0, 0.0])  # box - landmark bbox, / lm size
         self._since_detect = 0
         self._misses = 0
@@ -204,10 +206,31 @@ class FaceTracker:
         self._box_from_lm = (box - lb) / np.concatenate([size, size])
         self._landmarks = landmarks
 
-    def _predicted_box(self) -> np.ndarray:
+    def _flow(self, grey: np.ndarray) -> np.ndarray:
+        """Median motion (2,) of the last landmarks from the previous frame to this one."""
+        prev = self._prev_grey
+        if prev is None or prev.shape != grey.shape:
+            return np.zeros(2)
+        pts = self._landmarks.astype(np.float32).reshape(-1, 1, 2)
+        size = max(int(round((_bbox(self._landmarks)[2] - _bbox(self._landmarks)[0]) / 6)), 9)
+        size += 1 - size % 2
+        moved, status, _err = cv2.calcOpticalFlowPyrLK(
+            prev, grey, pts, None, winSize=(size, size), maxLevel=2,
+            criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 10, 0.03),
+        )  # fmt: skip
+        if moved is None or status is None:
+            return np.zeros(2)
+        good = status.reshape(-1).astype(bool)
+        if good.sum() < max(6, len(pts) // 4):
+            return np.zeros(2)
+        d = (moved - pts).reshape(-1, 2)[good]
+        return np.median(d, axis=0).astype(np.float64)
+
+    def _predicted_box(self, shift: np.ndarray | None = None) -> np.ndarray:
         lb = _bbox(self._landmarks)
         size = np.maximum(lb[2:] - lb[:2], 1.0)
-        return lb + self._box_from_lm * np.concatenate([size, size])
+        box = lb + self._box_from_lm * np.concatenate([size, size])
+        return box if shift is None else box + np.concatenate([shift, shift])
 
     @staticmethod
     def _plausible(landmarks: np.ndarray, box: np.ndarray, shape) -> bool:
@@ -241,7 +264,7 @@ class FaceTracker:
                 if box is None:
                     self._drop("the periodic detection found no face")
             else:
-                box = self._predicted_box()
+                box = self._predicted_box(self._flow(grey))
                 if self._since_detect % self.verify_every == 0:
                     found = self._verify(grey, box)
                     if found is not None:
@@ -255,6 +278,7 @@ class FaceTracker:
             box = self._full_detect(grey)
             self._since_detect = 0
             if box is None:
+                self._prev_grey = None
                 return None
             detected = True
         landmarks = self._landmarks_in(frame, grey, box)
@@ -264,6 +288,7 @@ class FaceTracker:
         if detected:
             self._misses = 0
         self._remember(box, landmarks)
+        self._prev_grey = grey
         points = semantic_points(landmarks, self.landmarker.layout)
         return Face(box, landmarks, self.landmarker.layout, points, detected)
 
@@ -271,6 +296,7 @@ class FaceTracker:
         if self.tracking:
             log.debug("face track dropped: %s", why)
         self._landmarks = None
+        self._prev_grey = None
         self._misses = 0
 
     def detect_all(self, frame: np.ndarray) -> list[Face]:
