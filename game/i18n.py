@@ -1,6 +1,10 @@
 """Translations: every user-visible text goes through ``_()`` (English source strings).
 
-Catalogues live in game/locale/<lang>/LC_MESSAGES/buildaface.po (compiled to .mo by Babel).
+Catalogues live in game/locale/<lang>/LC_MESSAGES/buildaface.po (compiled to .mo by Babel;
+``python -m game.locale.tool update|compile|check``). Call ``_()`` when the text is shown, not at
+import time, so a language switch takes effect; for module-level constants mark the text with
+``N_("...")`` (extracted, left untranslated) and pass it through ``_()`` where it is drawn.
+The language comes from the settings, or from the child's profile when a child is playing.
 """
 
 from __future__ import annotations
@@ -11,6 +15,8 @@ from pathlib import Path
 DOMAIN = "buildaface"
 LOCALE_DIR = Path(__file__).parent / "locale"
 LANGUAGES = ("en", "pt")
+# Each language named in itself (shown on the language buttons, never translated).
+LANGUAGE_NAMES = {"en": "English", "pt": "Português"}
 
 _current: gettext.NullTranslations = gettext.NullTranslations()
 _language = "en"
@@ -34,3 +40,13 @@ def _(text: str) -> str:
 
 def ngettext(singular: str, plural: str, n: int) -> str:
     return _current.ngettext(singular, plural, n)
+
+
+def N_(text: str) -> str:
+    """Mark ``text`` for extraction without translating it now (translate with ``_()`` later)."""
+    return text
+
+
+def language_for(child_language: str | None, fallback: str) -> str:
+    """The language to use: the child's own when set, else the installation's."""
+    return child_language if child_language in LANGUAGES else fallback

@@ -291,7 +291,7 @@ def render_figure(progress: Progress, size_px: tuple[int, int] = (1200, 800), dp
         for x_, (_s, rate, n) in zip(xs, mirror, strict=True):
             ax.text(x_, 100 * rate + 2, f"{round(100 * rate)}% ({n})", ha="center", fontsize=8)
         ax.set_ylim(0, 110)
-        ax.set_ylabel(_("% of mirror attempts matched"))
+        ax.set_ylabel(_("mirror attempts matched (per cent)"))
         _session_axis(ax, labels)
     else:
         _empty(ax, none)
