@@ -242,7 +242,7 @@ class FaceTracker:
         lb = _bbox(landmarks)
         lw, lh = lb[2] - lb[0], lb[3] - lb[1]
         # a collapsed or exploded shape is not a face
-        if not (0.5 * size < lw < 1.8 * size and 0.5 * size < lh < 1.9 * size):
+        if not (0.3 * size < lw < 1.8 * size and 0.3 * size < lh < 1.9 * size):
             return False
         h, w = shape[:2]
         centre = 0.5 * (lb[:2] + lb[2:])

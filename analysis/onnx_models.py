@@ -453,3 +453,33 @@ def load_model(path: str | Path) -> OnnxLandmarker | OnnxClassifier:
     probe = OnnxModel(path)
     cls = OnnxLandmarker if probe.spec.role == "landmarks" else OnnxClassifier
     return cls(path, probe.spec)
+
+
+def load_models(paths) -> tuple[OnnxLandmarker | None, OnnxClassifier | None, list[str]]:
+    """Load user models for the game or the CLI without ever failing: returns (landmarker or
+    None, classifier or None, messages). A refused model leaves its slot None, so the default
+    dlib path keeps working; each message says why a model was refused."""
+    landmarker: OnnxLandmarker | None = None
+    classifier: OnnxClassifier | None = None
+    messages: list[str] = []
+    for path in paths or ():
+        try:
+            model = load_model(path)
+        except (
+            ValueError,
+            RuntimeError,
+        ) as exc:  # ModelError, FileFormatError, missing onnxruntime
+            messages.append(f"{exc} - using the built-in face model instead")
+            log.warning("model refused: %s", exc)
+            continue
+        if isinstance(model, OnnxLandmarker):
+            if landmarker is not None:
+                messages.append(f"{path}: a second landmark model was ignored")
+                continue
+            landmarker = model
+        else:
+            if classifier is not None:
+                messages.append(f"{path}: a second classifier was ignored")
+                continue
+            classifier = model
+    return landmarker, classifier, messages

@@ -1,0 +1,272 @@
+"""`buildaface analyze`, `buildaface score`, `buildaface match`: the analysis layer on photos and
+videos (DESIGN §5, docs/analysis.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+EMOTION_PRESETS = ("neutral", "joy", "sadness", "anger", "fear", "disgust", "surprise")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "analyze", help="faces, landmarks, features and head pose in an image or a video"
+    )
+    p.add_argument("input", help="an image file, a video file or a folder of images")
+    p.add_argument(
+        "--model",
+        action="append",
+        default=[],
+        metavar="M.onnx",
+        help="an ONNX landmark model or emotion classifier with its sidecar M.onnx.json "
+        "(repeatable); a refused model falls back to the built-in dlib model",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--annotate", metavar="OUT.png", help="write the image with landmarks drawn")
+    p.add_argument("--max-frames", type=int, default=0, help="videos: stop after N frames")
+    p.set_defaults(handler=run_analyze)
+
+    for name, helptext in (
+        ("score", "the Score of a face photo against a pose on a character"),
+        ("match", "preset poses ranked by how well a face photo matches them"),
+    ):
+        q = sub.add_parser(name, help=helptext)
+        q.add_argument("--image", required=True, help="a photo of a face")
+        q.add_argument("--neutral", help="a photo of the same person with a calm face")
+        q.add_argument("--character", required=True, help="a character id or package folder")
+        if name == "score":
+            q.add_argument("--pose", required=True, help="a pose file (.json) or a preset name")
+        q.add_argument(
+            "--mirrored",
+            action="store_true",
+            help="pair sides as in a mirrored webcam preview (default: an unmirrored photo)",
+        )
+        q.add_argument("--model", action="append", default=[], metavar="M.onnx")
+        q.add_argument("--json", action="store_true", help="print JSON")
+        q.set_defaults(handler=run_score if name == "score" else run_match)
+
+
+# --- helpers ----------------------------------------------------------------------------------
+def _models(paths):
+    import sys
+
+    from analysis.faces import FaceTracker
+    from analysis.onnx_models import load_models
+
+    landmarker, classifier, messages = load_models([Path(p) for p in paths])
+    for m in messages:
+        print(f"warning: {m}", file=sys.stderr)
+    tracker = FaceTracker(landmarker=landmarker) if landmarker is not None else FaceTracker()
+    return tracker, classifier
+
+
+def _face_result(path, tracker, classifier=None, neutral=None, target=None, mirrored=False):
+    from analysis.frames import load_image
+    from analysis.pipeline import analyze_image
+
+    image = load_image(path)
+    return image, analyze_image(image, tracker, neutral, classifier, target, mirrored)
+
+
+def _neutral(path, tracker):
+    from analysis.features import Neutral
+    from analysis.pipeline import Gate
+    from game.cli import CommandError
+
+    if not path:
+        return Neutral.prior()
+    _, result = _face_result(path, tracker)
+    if result.gate is Gate.NO_FACE:
+        raise CommandError(f"{path}: no face found in the neutral photo")
+    return Neutral.from_raw(result.raw, "image")
+
+
+def _preset_names(content) -> list[str]:
+    for attr in ("preset_names", "list_presets"):
+        fn = getattr(content, attr, None)
+        if callable(fn):
+            return list(fn())
+    names = getattr(content, "PRESETS", None)
+    return list(names) if names else list(EMOTION_PRESETS)
+
+
+def _character_and_presets(character_id: str):
+    import content
+    from analysis.avatar import AvatarFeatures
+    from game.cli import CommandError
+
+    try:
+        character = content.load_character(character_id)
+    except (KeyError, LookupError) as exc:
+        raise CommandError(f"unknown character {character_id!r} ({exc})") from exc
+    presets = {name: content.load_preset(name) for name in _preset_names(content)}
+    return character, presets, AvatarFeatures(character, presets)
+
+
+def _load_pose(spec: str, presets):
+    from engine.pose import load_pose
+    from game.cli import CommandError
+
+    if spec in presets:
+        return presets[spec]
+    path = Path(spec)
+    if path.suffix == ".json" or path.exists():
+        return load_pose(path)
+    raise CommandError(f"{spec!r} is neither a pose file nor a preset ({', '.join(presets)})")
+
+
+def _require_face(result, path):
+    from analysis.pipeline import Gate
+    from game.cli import CommandError
+
+    if result.gate is Gate.NO_FACE:
+        raise CommandError(f"{path}: no face found (a frontal face about 80 px wide or larger)")
+
+
+# --- analyze ----------------------------------------------------------------------------------
+def annotate(image, result):
+    """The image (BGR) with the face box, landmarks and semantic points drawn."""
+    import cv2
+
+    out = image.copy()
+    face = result.face
+    if face is None:
+        return out
+    scale = max(1, int(round(face.width / 120)))
+    x0, y0, x1, y1 = (int(round(v)) for v in face.box)
+    cv2.rectangle(out, (x0, y0), (x1, y1), (80, 200, 80), scale)
+    for x, y in face.landmarks:
+        cv2.circle(out, (int(round(x)), int(round(y))), scale, (255, 255, 0), -1, cv2.LINE_AA)
+    for x, y in face.points:
+        cv2.circle(out, (int(round(x)), int(round(y))), 2 * scale, (0, 0, 255), 1, cv2.LINE_AA)
+    if result.head_pose is not None:
+        hp = result.head_pose
+        text = f"yaw {hp.yaw:+.0f} pitch {hp.pitch:+.0f} roll {hp.roll:+.0f}  {result.gate.value}"
+        cv2.putText(out, text, (x0, max(y0 - 6, 12)), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.4 * scale, (80, 200, 80), 1, cv2.LINE_AA)  # fmt: skip
+    return out
+
+
+def _print_result(result, label: str = "") -> None:
+    from analysis.features import FEATURES
+
+    print(f"{label}{result.gate.value}")
+    if result.face is not None:
+        b = result.face.box
+        print(f"  face box ({b[0]:.0f}, {b[1]:.0f})-({b[2]:.0f}, {b[3]:.0f}), "
+              f"{len(result.face.landmarks)} landmarks ({result.face.layout})")  # fmt: skip
+    if result.head_pose is not None:
+        hp = result.head_pose
+        print(f"  head pose: yaw {hp.yaw:+.1f}  pitch {hp.pitch:+.1f}  roll {hp.roll:+.1f} degrees")
+    if result.raw is not None:
+        print(f"  {'feature':20s} {'raw':>8s} {'vs neutral':>11s}")
+        rel = result.relative
+        for i, name in enumerate(FEATURES):
+            r = "" if rel is None else f"{rel[i]:+11.2f}"
+            print(f"  {name:20s} {result.raw[i]:8.3f} {r}")
+    if result.emotions:
+        top = sorted(result.emotions.items(), key=lambda kv: -kv[1])
+        print("  emotions: " + ", ".join(f"{k} {v:.2f}" for k, v in top))
+
+
+def run_analyze(args: argparse.Namespace) -> int:
+    import cv2
+
+    from analysis.frames import is_image_path, load_image, open_source
+    from analysis.pipeline import Analyzer, analyze_image
+
+    tracker, classifier = _models(args.model)
+    path = Path(args.input)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder")
+    if path.is_file() and is_image_path(path):
+        image = load_image(path)
+        faces = tracker.detect_all(image)
+        result = analyze_image(image, tracker, classifier=classifier)
+        if args.json:
+            print(
+                json.dumps({"input": str(path), "faces": len(faces), **result.as_dict()}, indent=2)
+            )
+        else:
+            print(f"{path}: {len(faces)} face(s)")
+            _print_result(result)
+        if args.annotate:
+            cv2.imwrite(str(args.annotate), annotate(image, result))
+        return 0
+    analyzer = Analyzer(tracker, classifier, mirrored=False)
+    frames, last, last_frame = [], None, None
+    with open_source(path) as source:
+        fps = getattr(source, "fps", 0.0) or 30.0
+        for i, frame in enumerate(source):
+            if args.max_frames and i >= args.max_frames:
+                break
+            result = analyzer.process(frame, i / fps)
+            frames.append(result)
+            if result.face is not None:
+                last, last_frame = result, frame
+    seen = sum(r.face is not None for r in frames)
+    if args.json:
+        print(json.dumps({"input": str(path), "frames": [r.as_dict() for r in frames]}))
+    else:
+        print(f"{path}: {len(frames)} frames, a face in {seen}, "
+              f"{tracker.full_detections} full detections")  # fmt: skip
+        for i, r in enumerate(frames):
+            hp = r.head_pose
+            pose = "" if hp is None else f" yaw {hp.yaw:+.0f} pitch {hp.pitch:+.0f}"
+            print(f"  frame {i:4d}: {r.gate.value}{pose}")
+        if last is not None:
+            _print_result(last, "last face: ")
+    if args.annotate and last is not None:
+        cv2.imwrite(str(args.annotate), annotate(last_frame, last))
+    return 0
+
+
+# --- score and match --------------------------------------------------------------------------
+def run_score(args: argparse.Namespace) -> int:
+    tracker, classifier = _models(args.model)
+    neutral = _neutral(args.neutral, tracker)
+    _, presets, avatar = _character_and_presets(args.character)
+    pose = _load_pose(args.pose, presets)
+    target = avatar.target(pose, args.pose)
+    _, result = _face_result(args.image, tracker, classifier, neutral, target, args.mirrored)
+    _require_face(result, args.image)
+    if result.score is None:
+        from game.cli import CommandError
+
+        raise CommandError(f"{args.image}: {result.gate.message.lower()} (the head is turned)")
+    s = result.score
+    if args.json:
+        print(json.dumps({"image": args.image, "character": args.character, "pose": args.pose,
+                          "neutral": neutral.source, **s.as_dict()}, indent=2))  # fmt: skip
+    else:
+        print(f"{args.image} as {args.pose!r} on {args.character}: {s.overall:.0f}/100")
+        print("  " + "  ".join(f"{a} {v:.0f}" for a, v in s.areas.items()))
+        print(f"  hint: {s.hint.text if s.hint else 'a great match!'}")
+    return 0
+
+
+def run_match(args: argparse.Namespace) -> int:
+    from analysis.scoring import compare
+
+    tracker, classifier = _models(args.model)
+    neutral = _neutral(args.neutral, tracker)
+    _, presets, avatar = _character_and_presets(args.character)
+    _, result = _face_result(args.image, tracker, classifier, neutral)
+    _require_face(result, args.image)
+    ranked = sorted(
+        ((name, compare(result.relative, avatar.target(pose, name).relative, args.mirrored))
+         for name, pose in presets.items()),
+        key=lambda item: -item[1].overall,
+    )  # fmt: skip
+    if args.json:
+        print(json.dumps({"image": args.image, "character": args.character,
+                          "neutral": neutral.source,
+                          "ranking": [{"pose": n, **s.as_dict()} for n, s in ranked]}, indent=2))  # fmt: skip
+    else:
+        print(f"{args.image} on {args.character} (neutral: {neutral.source}):")
+        for name, s in ranked:
+            areas = "  ".join(f"{a} {v:3.0f}" for a, v in s.areas.items())
+            print(f"  {name:10s} {s.overall:5.1f}   {areas}")
+    return 0

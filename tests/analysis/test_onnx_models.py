@@ -1,0 +1,283 @@
+"""Tiny ONNX models built here with onnx.helper, loaded through their sidecars."""
+
+import json
+import logging
+
+import numpy as np
+import pytest
+
+from analysis.faces import FaceTracker
+from analysis.features import raw_features
+from analysis.layouts import LAYOUTS, SEMANTIC_INDEX, semantic_points
+from analysis.onnx_models import (
+    FERPLUS_LABELS,
+    ModelError,
+    OnnxClassifier,
+    OnnxLandmarker,
+    load_model,
+    load_models,
+    sidecar_path,
+)
+from analysis.pipeline import Analyzer, Gate, analyze_image
+from engine.files import FileFormatError
+from tests.analysis.conftest import synthetic_face
+
+onnx = pytest.importorskip("onnx")
+from onnx import TensorProto, helper  # noqa: E402
+
+
+def mean_linear_model(path, input_name, input_shape, output_name, weight, bias):
+    """out = mean(input) * weight + bias: a model with known weights. weight, bias (K,)."""
+    k = len(weight)
+    nodes = [
+        helper.make_node("ReduceMean", [input_name], ["m"], axes=[1, 2, 3], keepdims=1),
+        helper.make_node("Reshape", ["m", "shape"], ["m2"]),
+        helper.make_node("MatMul", ["m2", "W"], ["z"]),
+        helper.make_node("Add", ["z", "B"], [output_name]),
+    ]
+    inits = [
+        helper.make_tensor("shape", TensorProto.INT64, [2], [1, 1]),
+        helper.make_tensor("W", TensorProto.FLOAT, [1, k], np.asarray(weight, np.float32).tolist()),
+        helper.make_tensor("B", TensorProto.FLOAT, [k], np.asarray(bias, np.float32).tolist()),
+    ]
+    graph = helper.make_graph(
+        nodes,
+        "tiny",
+        [helper.make_tensor_value_info(input_name, TensorProto.FLOAT, input_shape)],
+        [helper.make_tensor_value_info(output_name, TensorProto.FLOAT, [1, k])],
+        inits,
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)])
+    model.ir_version = 8
+    onnx.checker.check_model(model)
+    onnx.save(model, str(path))
+    return path
+
+
+def wflw_template() -> np.ndarray:
+    """98 points in [0, 1] of the crop (y down); the semantic ones form the synthetic face."""
+    pts = np.full((98, 2), 0.5)
+    face = synthetic_face(mouth_open=0.2, smile_L=0.05)
+    unit = np.stack([0.5 + 0.4 * face[:, 0], 0.25 - 0.4 * face[:, 1]], axis=1)
+    for name, idx in LAYOUTS["wflw98"][1].items():
+        for i in idx:
+            pts[i] = unit[SEMANTIC_INDEX[name]]
+    return pts
+
+
+SHIFT_X = 0.1  # the landmark model moves every x by 0.1 of the crop per unit of normalized mean
+
+
+@pytest.fixture
+def landmark_model(tmp_path):
+    template = wflw_template()
+    weight = np.zeros((98, 2))
+    weight[:, 0] = SHIFT_X
+    path = mean_linear_model(
+        tmp_path / "pfld98.onnx", "input", [1, 3, 112, 112], "landmarks",
+        weight.reshape(-1), template.reshape(-1),
+    )  # fmt: skip
+    sidecar = {
+        "schema": "buildaface.onnx-model/1",
+        "role": "landmarks",
+        "name": "tiny PFLD-style 98-point model",
+        "input": {
+            "name": "input",
+            "layout": "NCHW",
+            "colour": "rgb",
+            "size": [112, 112],
+            "scale": 1 / 255,
+            "mean": [0.5, 0.5, 0.5],
+            "std": [0.5, 0.5, 0.5],
+            "crop": 1.0,
+        },
+        "output": {"name": "landmarks", "kind": "points", "space": "crop_unit", "layout": "wflw98"},
+    }
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    return path, sidecar, template
+
+
+CLASS_W = np.array([0.0, 3.0, -1.0, -2.0, 0.5, 0.0, 1.0, -0.5])
+CLASS_B = np.array([0.2, -1.0, 0.0, 0.5, 0.0, -0.3, 0.1, 0.0])
+
+
+@pytest.fixture
+def classifier_model(tmp_path):
+    path = mean_linear_model(tmp_path / "ferplus.onnx", "Input3", [1, 1, 64, 64], "Plus692",
+                             CLASS_W, CLASS_B)  # fmt: skip
+    sidecar = {
+        "schema": "buildaface.onnx-model/1",
+        "role": "classifier",
+        "input": {"name": "Input3", "layout": "NCHW", "colour": "grey", "size": [64, 64],
+                  "scale": 1 / 255, "crop": 1.0},
+        "output": {"name": "Plus692", "kind": "logits"},
+        "labels": list(FERPLUS_LABELS),
+    }  # fmt: skip
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    return path, sidecar
+
+
+class FixedBox:
+    """A detector that always finds one face at a known box."""
+
+    def __init__(self, box):
+        self.box = np.array([box], float)
+
+    def detect(self, grey):
+        return self.box.copy()
+
+
+def test_landmark_model_outputs_are_mapped_into_the_frame(landmark_model):
+    path, _, template = landmark_model
+    model = load_model(path)
+    assert isinstance(model, OnnxLandmarker) and model.layout == "wflw98"
+    box = np.array([100.0, 60.0, 300.0, 260.0])
+    for value, norm_mean in ((255, 1.0), (0, -1.0), (127.5, 0.0)):
+        frame = np.full((400, 500, 3), value, np.uint8) if value != 127.5 else None
+        if frame is None:
+            frame = np.zeros((400, 500, 3), np.uint8)
+            frame[::2] = 255  # alternate rows: mean 127.5
+        lm = model.landmarks(frame, frame[..., 0], box)
+        expected = template + np.array([SHIFT_X * norm_mean, 0.0])
+        np.testing.assert_allclose(lm, box[:2] + expected * 200.0, atol=0.05)
+
+
+def test_a_landmark_model_replaces_dlib_in_the_pipeline(landmark_model):
+    path, _, template = landmark_model
+    model = load_model(path)
+    tracker = FaceTracker(FixedBox((100, 60, 300, 260)), model)
+    frame = np.zeros((400, 500, 3), np.uint8)
+    frame[::2] = 255
+    result = Analyzer(tracker, smoothing=False).process(frame, 0.0)
+    assert result.face.layout == "wflw98" and result.face.landmarks.shape == (98, 2)
+    expected_points = semantic_points(np.array([100, 60]) + template * 200, "wflw98")
+    np.testing.assert_allclose(result.face.points, expected_points, atol=0.05)
+    np.testing.assert_allclose(
+        result.raw, raw_features(synthetic_face(mouth_open=0.2, smile_L=0.05), y_down=False),
+        atol=1e-3,
+    )  # fmt: skip
+    assert result.gate is Gate.OK
+
+
+def test_classifier_gives_the_known_probabilities(classifier_model):
+    path, _ = classifier_model
+    model = load_model(path)
+    assert isinstance(model, OnnxClassifier) and model.labels == FERPLUS_LABELS
+    frame = np.full((200, 200, 3), 204, np.uint8)  # grey 204 -> mean 0.8
+    probs = model.classify(frame, np.array([50.0, 50.0, 150.0, 150.0]))
+    z = CLASS_W * 0.8 + CLASS_B
+    expected = np.exp(z - z.max()) / np.exp(z - z.max()).sum()
+    np.testing.assert_allclose([probs[k] for k in FERPLUS_LABELS], expected, atol=1e-5)
+    assert max(probs, key=probs.get) == "happiness"
+
+
+def test_classifier_probabilities_reach_the_frame_result(classifier_model, tracker, astronaut_bgr):
+    path, _ = classifier_model
+    result = analyze_image(astronaut_bgr, tracker, classifier=load_model(path))
+    assert set(result.emotions) == set(FERPLUS_LABELS)
+    assert sum(result.emotions.values()) == pytest.approx(1.0)
+    assert result.as_dict()["emotions"]["happiness"] == pytest.approx(
+        result.emotions["happiness"], abs=1e-4
+    )
+
+
+def test_wrong_input_shape_is_refused_with_what_was_expected(landmark_model):
+    path, sidecar, _ = landmark_model
+    sidecar["input"]["size"] = [96, 96]
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    with pytest.raises(ModelError) as err:
+        load_model(path)
+    msg = str(err.value)
+    assert "NCHW N×3×96×96" in msg and "[1, 3, 112, 112]" in msg
+
+
+def test_wrong_point_layout_is_refused(landmark_model):
+    path, sidecar, _ = landmark_model
+    sidecar["output"]["layout"] = "ibug68"
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    with pytest.raises(ModelError, match=r"ibug68 has 68 points.*136.*\[1, 196\]"):
+        load_model(path)
+
+
+def test_wrong_label_count_and_wrong_names_are_refused(classifier_model):
+    path, sidecar = classifier_model
+    sidecar["labels"] = ["happy", "sad"]
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    with pytest.raises(ModelError, match="2 labels.*8 values"):
+        load_model(path)
+    sidecar["labels"] = list(FERPLUS_LABELS)
+    sidecar["input"]["name"] = "image"
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    with pytest.raises(ModelError, match="names input 'image' but the model has: Input3"):
+        load_model(path)
+
+
+@pytest.mark.parametrize(
+    ("drop", "field"),
+    [(("input", "colour"), "input.colour"), (("output", "layout"), "output.layout"),
+     (("role",), "role"), (("input",), "input")],
+)  # fmt: skip
+def test_missing_sidecar_fields_are_named(landmark_model, drop, field):
+    path, sidecar, _ = landmark_model
+    d = sidecar
+    for key in drop[:-1]:
+        d = d[key]
+    del d[drop[-1]]
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    with pytest.raises(FileFormatError, match=f"field '{field}'.*missing"):
+        load_model(path)
+
+
+def test_missing_labels_and_bad_values_are_named(classifier_model):
+    path, sidecar = classifier_model
+    del sidecar["labels"]
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    with pytest.raises(FileFormatError, match="field 'labels'"):
+        load_model(path)
+    sidecar["labels"] = list(FERPLUS_LABELS)
+    sidecar["input"]["colour"] = "purple"
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    with pytest.raises(FileFormatError, match="one of rgb, bgr, grey, found 'purple'"):
+        load_model(path)
+    sidecar_path(path).write_text("{not json")
+    with pytest.raises(FileFormatError, match="valid JSON"):
+        load_model(path)
+
+
+def test_a_corrupt_model_file_is_refused(tmp_path):
+    path = tmp_path / "broken.onnx"
+    path.write_bytes(b"\x08\x01garbage that is not a protobuf model" * 10)
+    with pytest.raises(ModelError, match="not a readable ONNX model"):
+        load_model(path)
+    with pytest.raises(ModelError, match="no such model file"):
+        load_model(tmp_path / "absent.onnx")
+
+
+def test_without_a_sidecar_shapes_are_guessed_with_a_warning(landmark_model, caplog):
+    path, _, template = landmark_model
+    sidecar_path(path).unlink()
+    with caplog.at_level(logging.WARNING):
+        model = load_model(path)
+    assert model.spec.guessed and model.layout == "wflw98"
+    assert "no sidecar; guessed a wflw98 landmark model" in caplog.text
+
+
+def test_an_ambiguous_model_without_sidecar_is_refused(tmp_path):
+    path = mean_linear_model(
+        tmp_path / "odd.onnx", "x", [1, 3, 32, 32], "y", np.ones(10), np.zeros(10)
+    )
+    with pytest.raises(ModelError, match=r"output of shape \[1, 10\] matches no known"):
+        load_model(path)
+
+
+def test_refused_models_leave_the_default_dlib_path_working(
+    tmp_path, classifier_model, tracker, astronaut_bgr
+):
+    bad = tmp_path / "broken.onnx"
+    bad.write_bytes(b"nonsense")
+    good, _ = classifier_model
+    landmarker, classifier, messages = load_models([bad, good])
+    assert landmarker is None and isinstance(classifier, OnnxClassifier)
+    assert len(messages) == 1 and "broken.onnx" in messages[0] and "built-in" in messages[0]
+    result = analyze_image(astronaut_bgr, tracker, classifier=classifier)
+    assert result.gate is Gate.OK and result.face.layout == "ibug68"
