@@ -1,0 +1,70 @@
+"""`buildaface analyze` on a real photo, a recorded video and bad input."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from game.cli import main
+from tests.analysis.conftest import moving_sequence
+
+
+@pytest.fixture
+def astronaut_png(tmp_path, astronaut_bgr):
+    path = tmp_path / "astronaut.png"
+    cv2.imwrite(str(path), astronaut_bgr)
+    return path
+
+
+def test_analyze_a_photo_as_json_with_an_annotated_copy(astronaut_png, tmp_path, capsys):
+    out = tmp_path / "annotated.png"
+    assert main(["analyze", str(astronaut_png), "--json", "--annotate", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["faces"] == 1 and data["gate"] == "ok"
+    assert len(data["face"]["landmarks"]) == 68 and data["face"]["layout"] == "ibug68"
+    assert data["relative"]["lip_corner_lift_R"] > 0.8
+    assert set(data["head_pose"]) == {"yaw", "pitch", "roll"}
+    drawn = cv2.imread(str(out))
+    original = cv2.imread(str(astronaut_png))
+    assert drawn.shape == original.shape
+    changed = np.any(drawn != original, axis=2)
+    ys, xs = np.nonzero(changed)
+    assert 150 < xs.mean() < 300 and 60 < ys.mean() < 220  # drawn on her face
+
+
+def test_analyze_a_photo_as_text(astronaut_png, capsys):
+    assert main(["analyze", str(astronaut_png)]) == 0
+    text = capsys.readouterr().out
+    assert "1 face(s)" in text and "lip_corner_lift_L" in text and "head pose" in text
+
+
+def test_analyze_a_recorded_video(tmp_path, astronaut_bgr, capsys):
+    frames, _, background = moving_sequence(astronaut_bgr, steps=8)
+    path = tmp_path / "clip.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30, (640, 480))
+    for f in frames + [background] * 6:
+        writer.write(f)
+    writer.release()
+    assert main(["analyze", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    gates = [f["gate"] for f in data["frames"]]
+    assert len(gates) == 14 and gates[:8] == ["ok"] * 8 and gates[-1] == "no face"
+
+
+def test_a_photo_without_a_face_and_a_missing_file(tmp_path, capsys):
+    blank = tmp_path / "blank.png"
+    cv2.imwrite(str(blank), np.full((200, 200, 3), 128, np.uint8))
+    assert main(["analyze", str(blank), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["gate"] == "no face"
+    assert main(["analyze", str(tmp_path / "nothing.png")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_a_refused_model_warns_and_the_dlib_path_answers(astronaut_png, tmp_path, capsys):
+    bad = tmp_path / "bad.onnx"
+    bad.write_bytes(b"definitely not onnx")
+    assert main(["analyze", str(astronaut_png), "--model", str(bad), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "not a readable ONNX model" in captured.err and "built-in" in captured.err
+    assert json.loads(captured.out)["face"]["layout"] == "ibug68"
