@@ -5,8 +5,9 @@ character's mesh, part ids, normals and skin weights are uploaded once (``set_ch
 a frame only sends the joint offsets (GPU skinning) or the skinned positions (CPU skinning).
 
 Passes per frame: toon (3 bands, tinted shadows, soft rim, glossy eyes with a catch-light, an
-unlit dark mouth interior, the region highlight) then outline (inverted hull, constant pixel
-width), into a multisampled framebuffer that is resolved and read back."""
+unlit dark mouth interior, the region highlight; a second output carries depth and an "ink
+group" per part), then ink (a full-screen pass drawing lines where the ink group changes or the
+depth creases: silhouettes, eyes, iris, brows, mouth), then readback. See docs/rendering.md."""
 
 from __future__ import annotations
 
@@ -35,10 +36,29 @@ PART_MODE = {
     "tongue": SATIN,
     "hair": SATIN,
 }
-# Parts that get an ink outline (the silhouette of the head, hair, ears, nose, eyes).
-OUTLINED = frozenset(
-    {"skin", "lips", "hair", "brow", "nose", "ear_inner", "cheek_blush", "eye_white"}
-)
+# Ink groups: a line is drawn where neighbouring pixels belong to different groups (0: never a
+# line, e.g. the catch-light sitting on the iris). Skin, lips, nose and blush share one group:
+# they get lines only where the depth creases (a silhouette), not at their colour borders.
+INK_GROUP = {
+    "skin": 1,
+    "lips": 1,
+    "nose": 1,
+    "cheek_blush": 1,
+    "ear_inner": 1,
+    "eye_white": 2,
+    "iris": 3,
+    "pupil": 3,
+    "highlight": 0,
+    "brow": 4,
+    "hair": 5,
+    "mouth_interior": 6,
+    "tongue": 6,
+    "teeth": 7,
+    "whisker": 8,
+    "lash": 9,
+}
+BACKGROUND_GROUP = 99.0
+BACKGROUND_DEPTH = 100.0
 # Colours for parts a palette leaves out (friendly defaults, never magenta).
 DEFAULT_COLORS = {
     "skin": (0.98, 0.80, 0.66),
@@ -64,6 +84,7 @@ SHADOW_TINT = (0.74, 0.66, 0.80)  # shadows lean cool and violet, as in cartoons
 KEY_LIGHT = (-0.45, 0.55, 0.70)  # view space: from the upper left, in front
 FILL_LIGHT = (0.7, -0.1, 0.6)
 SKINNING_MODES = ("auto", "gpu", "cpu")
+CREASE = (0.012, 0.03)  # depth-Laplacian thresholds for crease lines, in head sizes
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,39 +127,61 @@ def _unpremultiply(img: np.ndarray) -> None:
 
 
 class _Target:
-    """An offscreen render target: multisampled colour + depth, resolved into a plain one."""
+    """An offscreen render target: the toon pass's colour + ink data + depth (multisampled
+    when ``samples`` > 1, then resolved into textures), and an RGBA8 output for readback."""
 
-    def __init__(self, ctx, width: int, height: int, samples: int):
+    def __init__(self, ctx, width: int, height: int, samples: int, output: bool = True):
         self.size = (int(width), int(height))
         self.samples = samples
         w, h = self.size
-        self.resolve = ctx.framebuffer(color_attachments=[ctx.renderbuffer((w, h), 4)])
+        nearest = import_moderngl().NEAREST
+        self._objects = []
+        keep = self._objects.append
+        self.color = ctx.texture((w, h), 4)
+        self.data = ctx.texture((w, h), 2, dtype="f2")
+        for tex in (self.color, self.data):
+            tex.filter = (nearest, nearest)
+            tex.repeat_x = tex.repeat_y = False
+            keep(tex)
         if samples > 1:
-            self.draw = ctx.framebuffer(
-                color_attachments=[ctx.renderbuffer((w, h), 4, samples=samples)],
-                depth_attachment=ctx.depth_renderbuffer((w, h), samples=samples),
-            )
+            color = ctx.renderbuffer((w, h), 4, samples=samples)
+            data = ctx.renderbuffer((w, h), 2, samples=samples, dtype="f2")
+            depth = ctx.depth_renderbuffer((w, h), samples=samples)
+            self.resolve = ctx.framebuffer(color_attachments=[self.color, self.data])
+            keep(self.resolve)
         else:
-            self._depth = ctx.depth_renderbuffer((w, h))
-            self.draw = ctx.framebuffer(
-                color_attachments=self.resolve.color_attachments, depth_attachment=self._depth
-            )
+            color, data = self.color, self.data
+            depth = ctx.depth_renderbuffer((w, h))
+            self.resolve = None
+        self.scene = ctx.framebuffer(color_attachments=[color, data], depth_attachment=depth)
+        self.data_only = ctx.framebuffer(color_attachments=[data])
+        for obj in (color, data, depth, self.scene, self.data_only):
+            if obj not in self._objects:
+                keep(obj)
+        self.output = None
+        if output:
+            self.output = ctx.framebuffer(color_attachments=[ctx.renderbuffer((w, h), 4)])
+            keep(self.output.color_attachments[0])
+            keep(self.output)
 
-    def read(self, ctx) -> np.ndarray:
-        if self.draw is not self.resolve and self.samples > 1:
-            ctx.copy_framebuffer(self.resolve, self.draw)
+    def clear(self, background) -> None:
+        self.scene.clear(*background, depth=1.0)
+        self.data_only.clear(BACKGROUND_DEPTH, BACKGROUND_GROUP, 0.0, 0.0)
+
+    def resolve_scene(self, ctx) -> None:
+        if self.resolve is not None:
+            ctx.copy_framebuffer(self.resolve, self.scene)
+
+    def read(self) -> np.ndarray:
         w, h = self.size
         out = np.empty((h, w, 4), np.uint8)
-        self.resolve.read_into(out, components=4, alignment=1)
+        self.output.read_into(out, components=4, alignment=1)
         return out
 
     def release(self) -> None:
-        for fbo in {id(self.draw): self.draw, id(self.resolve): self.resolve}.values():
-            for att in fbo.color_attachments:
-                att.release()
-            if fbo.depth_attachment is not None:
-                fbo.depth_attachment.release()
-            fbo.release()
+        for obj in reversed(self._objects):
+            obj.release()
+        self._objects.clear()
 
 
 class Renderer:
@@ -156,7 +199,8 @@ class Renderer:
         size: tuple[int, int] = (512, 512),
         samples: int = 4,
         skinning: str = "auto",
-        outline_px: float | None = None,
+        line_px: int | None = None,
+        supersample: int = 1,
     ):
         if skinning not in SKINNING_MODES:
             raise ValueError(f"skinning must be one of {SKINNING_MODES}, got {skinning!r}")
@@ -165,9 +209,11 @@ class Renderer:
         if skinning == "auto":
             skinning = "cpu" if is_software(ctx) else "gpu"
         self.skinning = skinning
-        max_samples = int(getattr(ctx, "max_samples", 0) or 0)
-        self.samples = max(0, min(int(samples), max_samples)) if samples > 1 else 0
-        self.outline_px = outline_px
+        self.samples = self._clamp_samples(samples)
+        if supersample < 1:
+            raise ValueError(f"supersample must be at least 1, got {supersample}")
+        self.supersample = int(supersample)
+        self.line_px = line_px
         self._programs: dict = {}
         self._targets: dict = {}
         self._pick_target = None
@@ -189,7 +235,7 @@ class Renderer:
             raise ValueError(f"render size must be positive, got {width}x{height}")
         if (width, height) == self._size:
             return
-        for key in [k for k in self._targets if k == "main"]:
+        for key in [k for k in self._targets if k == ("main",)]:
             self._targets.pop(key).release()
         if self._pick_target is not None:
             for att in self._pick_target.color_attachments:
@@ -199,19 +245,29 @@ class Renderer:
             self._pick_target = None
         self._size = (width, height)
 
-    def _target(self, key, size) -> _Target:
+    def _target(self, key, size, output: bool = True, samples: int | None = None) -> _Target:
+        samples = self.samples if samples is None else self._clamp_samples(samples)
         t = self._targets.get(key)
-        if t is None or t.size != tuple(size):
+        if t is None or t.size != tuple(size) or t.samples != samples:
             if t is not None:
                 t.release()
-            t = self._targets[key] = _Target(self.ctx, *size, self.samples)
+            t = self._targets[key] = _Target(self.ctx, *size, samples, output)
         return t
 
-    def _program(self, name: str, gpu: bool):
-        key = (name, gpu, self._max_joints)
+    def _clamp_samples(self, samples: int) -> int:
+        max_samples = int(getattr(self.ctx, "max_samples", 0) or 0)
+        return max(0, min(int(samples), max_samples)) if samples > 1 else 0
+
+    def _program(self, name: str, gpu: bool, highlight: bool = False):
+        key = (name, gpu, highlight, self._max_joints)
         prog = self._programs.get(key)
         if prog is None:
-            defines = dict(MAX_JOINTS=self._max_joints, NUM_PARTS=len(PARTS), GPU_SKINNING=gpu)
+            defines = dict(
+                MAX_JOINTS=self._max_joints,
+                NUM_PARTS=len(PARTS),
+                GPU_SKINNING=gpu,
+                HIGHLIGHT=highlight,
+            )
             try:
                 if name == "feedback":
                     prog = self.ctx.program(
@@ -293,12 +349,7 @@ class Renderer:
         self._vbo_base = self._vbo_pos  # neutral positions (the CPU path gets its own copy)
         self._vbo_static = ctx.buffer(static.tobytes())
         self._ibo = ctx.buffer(faces_new.tobytes())
-        outlined = np.array([PARTS[p] in OUTLINED for p in range(len(PARTS))])
-        keep = outlined[parts[faces]].all(axis=1)
-        self._ibo_outline = ctx.buffer(faces_new[keep].tobytes()) if keep.any() else None
         self._buffers = [self._vbo_pos, self._vbo_static, self._ibo]
-        if self._ibo_outline is not None:
-            self._buffers.append(self._ibo_outline)
         self._posed_key = None  # offsets currently in the position buffer (CPU path)
         self._joints = self._neutral.copy()
         self._offsets = np.zeros((self._max_joints, 3), np.float32)
@@ -308,6 +359,7 @@ class Renderer:
             palette[i] = character.palette.get(name, DEFAULT_COLORS[name])
         self._palette = palette
         self._modes = np.array([PART_MODE.get(p, TOON) for p in PARTS], np.int32)
+        self._groups = np.array([INK_GROUP.get(p, 1) for p in PARTS], np.float32)
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         self._bounds = np.array([lo, hi])
         self._region_masks: dict[str, np.ndarray] = {}
@@ -340,31 +392,37 @@ class Renderer:
         w, h = size or self._size
         return front(self._bounds, w, h)
 
-    def _vao(self, name: str, gpu: bool, outline: bool = False):
-        key = (name, gpu, outline)
+    def _vao(self, name: str, gpu: bool, highlight: bool = False):
+        key = (name, gpu, highlight)
         vao = self._vaos.get(key)
         if vao is None:
-            prog = self._program(name, gpu)
+            prog = self._program(name, gpu, highlight)
+            ibo = self._ibo
             if name == "feedback":
                 content = [
                     (self._base_buffer(), "3f", "in_pos"),
                     (self._vbo_static, "12x 4x 4i 4f", "in_joints", "in_weights"),
                 ]
                 ibo = None
+            elif name == "ink":
+                content, ibo = [], None
             else:
-                content = [
-                    (self._vbo_pos, "3f", "in_pos"),
-                    (
-                        self._vbo_static,
-                        "3f 1i 4i 4f",
-                        "in_normal",
-                        "in_part",
-                        "in_joints",
-                        "in_weights",
-                    ),
-                ]
-                ibo = self._ibo_outline if outline else self._ibo
-            vao = self.ctx.vertex_array(prog, content, index_buffer=ibo, skip_errors=True)
+                static = ["in_normal", "in_part", "in_joints", "in_weights"]
+                layout = ["3f", "1i", "4i", "4f"]
+                skip = {
+                    "in_normal": "12x",
+                    "in_part": "4x",
+                    "in_joints": "16x",
+                    "in_weights": "16x",
+                }
+                fmt = " ".join(
+                    f if a in prog else skip[a] for a, f in zip(static, layout, strict=True)
+                )
+                used = [a for a in static if a in prog]
+                content = [(self._vbo_pos, "3f", "in_pos")]
+                if used:
+                    content.append((self._vbo_static, fmt, *used))
+            vao = self.ctx.vertex_array(prog, content, index_buffer=ibo)
             self._vaos[key] = vao
         return vao
 
@@ -426,36 +484,65 @@ class Renderer:
         self._set(prog, "u_view", np.ascontiguousarray(camera.view.T, np.float32))
         self._set(prog, "u_proj", np.ascontiguousarray(proj.T, np.float32))
         self._set(prog, "u_offsets", self._offsets)
-        self._set(prog, "u_mask", self._mask(highlight))
         self._set(prog, "u_palette", self._palette)
         self._set(prog, "u_mode", self._modes)
+        self._set(prog, "u_group", self._groups)
         self._set(prog, "u_light", _normalize(KEY_LIGHT))
         self._set(prog, "u_fill", _normalize(FILL_LIGHT))
-        self._set(prog, "u_glow_color", (*GLOW_COLOR, 0.55 if highlight is not None else 0.0))
         self._set(prog, "u_shadow_tint", SHADOW_TINT)
-        self._set(prog, "u_ink", INK)
-        self._set(prog, "u_viewport", (float(size[0]), float(size[1])))
-        width = self.outline_px if self.outline_px is not None else max(1.0, size[1] / 300.0)
-        self._set(prog, "u_width_px", float(width))
+        w, h = size
+        self._set(prog, "u_screen", (2.0 / w, 2.0 / h, float(proj[0, 0]), float(proj[1, 1])))
+        head = float(np.linalg.norm(self._bounds[1] - self._bounds[0]))
+        self._set(prog, "u_depth", (float(proj[2, 2]), float(proj[2, 3]), 1.0 / head))
+        if highlight is not None:
+            self._set(prog, "u_mask", self._mask(highlight))
+            self._set(prog, "u_glow_color", (*GLOW_COLOR, 0.55))
 
-    def _draw_passes(self, camera, highlight, flip, size) -> None:
+    def _line_width(self, size) -> int:
+        if self.line_px is not None:
+            return max(1, int(self.line_px))
+        return max(1, round(min(size) / 480))
+
+    def _toon_pass(self, target: _Target, camera, highlight, flip, background) -> None:
         mgl = self.moderngl
         ctx = self.ctx
-        gpu = self.skinning == "gpu"
+        target.scene.use()
+        target.clear(background)
         ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
         ctx.disable(mgl.BLEND)
         ctx.front_face = "cw" if flip else "ccw"
         ctx.cull_face = "back"
-        toon = self._vao("toon", gpu)
-        self._uniforms(toon.program, camera, flip, highlight, size)
-        toon.render(mgl.TRIANGLES)
-        if self._ibo_outline is not None:
-            ctx.cull_face = "front"
-            outline = self._vao("outline", gpu, outline=True)
-            self._uniforms(outline.program, camera, flip, highlight, size)
-            outline.render(mgl.TRIANGLES)
-            ctx.cull_face = "back"
+        vao = self._vao("toon", self.skinning == "gpu", highlight is not None)
+        self._uniforms(vao.program, camera, flip, highlight, target.size)
+        vao.render(mgl.TRIANGLES)
         ctx.front_face = "ccw"
+        target.resolve_scene(ctx)
+
+    def _ink_pass(
+        self, target: _Target, origin=(0, 0), blend: bool = False, scissor=None, straight=True
+    ) -> None:
+        mgl = self.moderngl
+        ctx = self.ctx
+        ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE)
+        if blend:  # premultiplied colour over what the framebuffer holds
+            ctx.enable(mgl.BLEND)
+            ctx.blend_func = mgl.ONE, mgl.ONE_MINUS_SRC_ALPHA
+        vao = self._vao("ink", False)
+        prog = vao.program
+        target.color.use(0)
+        target.data.use(1)
+        self._set(prog, "u_color", 0)
+        self._set(prog, "u_data", 1)
+        self._set(prog, "u_width", self._line_width(target.size))
+        self._set(prog, "u_ink", INK)
+        self._set(prog, "u_crease", CREASE)
+        self._set(prog, "u_origin", (int(origin[0]), int(origin[1])))
+        self._set(prog, "u_straight", straight and not blend)
+        ctx.scissor = scissor
+        vao.render(mgl.TRIANGLES, vertices=3)
+        ctx.scissor = None
+        if blend:
+            ctx.disable(mgl.BLEND)
 
     # --- the API ----------------------------------------------------------------------------
     def draw(
@@ -467,25 +554,22 @@ class Renderer:
         framebuffer=None,
         viewport: tuple[int, int, int, int] | None = None,
     ) -> None:
-        """Draw into ``framebuffer`` (default: the context's current screen, e.g. a pygame
-        OPENGL window) without reading back; ``viewport`` (x, y, w, h) in GL pixels (y up).
-        ``background`` None leaves the framebuffer's colour as is (only depth is cleared)."""
+        """Draw into ``framebuffer`` (default: the context's screen, e.g. a pygame OPENGL
+        window) without reading back. ``viewport`` (x, y, w, h) in GL pixels (origin bottom
+        left); ``background`` None composites over what the framebuffer holds."""
         fbo = framebuffer if framebuffer is not None else self.ctx.screen
         if viewport is None:
             viewport = (0, 0, *fbo.size)
+        x, y, w, h = (int(v) for v in viewport)
         self._pose(joints)
+        target = self._target(("window", w, h), (w, h), output=False)
+        cam = self._camera_for(camera, (w, h))
+        bg = (0.0, 0.0, 0.0, 0.0) if background is None else _rgba(background)
+        clear = (bg[0] * bg[3], bg[1] * bg[3], bg[2] * bg[3], bg[3])
+        self._toon_pass(target, cam, highlight, flip=False, background=clear)
         fbo.use()
-        fbo.viewport = viewport
-        size = (viewport[2], viewport[3])
-        cam = self._camera_for(camera, size)
-        if background is None:
-            mask = fbo.color_mask
-            fbo.color_mask = (False, False, False, False)
-            fbo.clear(depth=1.0, viewport=viewport)
-            fbo.color_mask = mask
-        else:
-            fbo.clear(*_rgba(background), depth=1.0, viewport=viewport)
-        self._draw_passes(cam, highlight, flip=False, size=size)
+        fbo.viewport = (x, y, w, h)
+        self._ink_pass(target, origin=(x, y), blend=background is None)
 
     def render(
         self,
@@ -493,34 +577,83 @@ class Renderer:
         camera: Camera | None = None,
         highlight=None,
         background=(0.0, 0.0, 0.0, 0.0),
+        samples: int | None = None,
     ) -> np.ndarray:
         """Render offscreen at this renderer's size: ``joints`` (J, 3) posed joint positions
         (None: neutral), ``camera`` (None: the front view; resized to the render size when its
-        own size differs), ``highlight`` a region name (or names) whose skin glows.
+        own size differs), ``highlight`` a region name (or names) whose skin glows,
+        ``background`` RGBA in [0, 1] (or 0..255), ``samples`` overrides the MSAA samples for
+        this frame (e.g. 0 while a stroke is drawn, 4 when it rests).
 
         Returns (h, w, 4) uint8 RGBA, top row first, straight (not premultiplied) alpha."""
-        return self._render_to(
-            self._target("main", self._size), joints, camera, highlight, background
+        return self._render_sized(
+            ("main",), self._size, joints, camera, highlight, background, samples
         )
 
-    def _render_to(self, target: _Target, joints, camera, highlight, background) -> np.ndarray:
+    def _render_sized(self, key, size, joints, camera, highlight, background, samples=None):
+        ss = self.supersample
+        w, h = size
+        target = self._target(key, (w * ss, h * ss), samples=samples)
+        if camera is not None and ss > 1:
+            camera = camera.resized(w * ss, h * ss)
+        img = self._render_to(target, joints, camera, highlight, background, straight=ss == 1)
+        if ss == 1:
+            return img
+        acc = img.reshape(h, ss, w, ss, 4).astype(np.uint32).sum(axis=(1, 3))
+        img = ((acc + ss * ss // 2) // (ss * ss)).astype(np.uint8)
+        if _rgba(background)[3] < 1.0:
+            _unpremultiply(img)
+        return img
+
+    def _render_to(
+        self, target: _Target, joints, camera, highlight, background, straight: bool = True
+    ) -> np.ndarray:
         self._pose(joints)
         cam = self._camera_for(camera, target.size)
         bg = _rgba(background)
-        target.draw.use()
-        target.draw.clear(*bg, depth=1.0)
-        self._draw_passes(cam, highlight, flip=True, size=target.size)
-        img = target.read(self.ctx)
-        if bg[3] < 1.0:
-            _unpremultiply(img)
-        return img
+        premultiplied = (bg[0] * bg[3], bg[1] * bg[3], bg[2] * bg[3], bg[3])
+        self._toon_pass(target, cam, highlight, flip=True, background=premultiplied)
+        out = target.output
+        out.use()
+        out.viewport = (0, 0, *target.size)
+        box = self._screen_box(cam, target.size, flip=True)
+        if box is None or box != (0, 0, *target.size):
+            # what the ink pass does not touch is background
+            out.clear(*((bg if bg[3] > 0 else (0.0,) * 4) if straight else premultiplied))
+        if box is not None:
+            self._ink_pass(target, scissor=box, straight=straight)
+        return target.read()
+
+    def _screen_box(self, camera: Camera, size, flip: bool):
+        """The pixel rectangle (x, y, w, h), GL convention, that the posed mesh can cover,
+        widened by the ink lines; None when it is off screen."""
+        lo, hi = self._bounds
+        reach = float(np.abs(self._joints - self._neutral).max(initial=0.0))
+        lo, hi = lo - reach, hi + reach
+        corners = np.array(np.meshgrid(*zip(lo, hi, strict=True))).reshape(3, -1).T
+        depth = (np.column_stack([corners, np.ones(8)]) @ camera.view.T)[:, 2]
+        if (depth >= -1e-9).any():  # a corner behind the eye: no safe box
+            return (0, 0, *size)
+        px = camera.project(corners)
+        w, h = size
+        pad = 2 * self._line_width(size) + 2
+        x0 = int(np.floor(px[:, 0].min())) - pad
+        x1 = int(np.ceil(px[:, 0].max())) + pad
+        y0 = int(np.floor(px[:, 1].min())) - pad
+        y1 = int(np.ceil(px[:, 1].max())) + pad
+        if not flip:  # camera pixels are y down; GL's unflipped framebuffer is y up
+            y0, y1 = h - y1, h - y0
+        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
+        if x1 <= x0 or y1 <= y0:
+            return None
+        return (x0, y0, x1 - x0, y1 - y0)
 
     def thumbnail(
         self, joints=None, size: tuple[int, int] = (128, 128), background=(0.0, 0.0, 0.0, 0.0)
     ) -> np.ndarray:
         """A small front render (h, w, 4) uint8 for the timeline."""
-        target = self._target(("thumb", tuple(size)), size)
-        return self._render_to(target, joints, front(self._bounds, *size), None, background)
+        cam = front(self._bounds, *size)
+        return self._render_sized(("thumb", tuple(size)), size, joints, cam, None, background)
 
     def pick(self, camera: Camera, px: float, py: float, joints=None) -> Pick | None:
         """What lies under pixel (px, py) of ``camera`` (top-left origin, y down) on the mesh
@@ -584,7 +717,7 @@ class Renderer:
         out = self.ctx.buffer(reserve=count * 12)
         # a standalone context has no complete default framebuffer, and GL rejects draws
         # (even rasterizer-discarded ones) into an incomplete one
-        self._target("main", self._size).draw.use()
+        self._target(("main",), self._size).scene.use()
         try:
             vao.transform(out, self.moderngl.POINTS, vertices=count)
             posed = np.frombuffer(out.read(), np.float32).reshape(count, 3)
@@ -616,4 +749,4 @@ def _ray_plane(origin, direction, corners) -> np.ndarray:
     return origin + direction * t
 
 
-__all__ = ["DEFAULT_COLORS", "OUTLINED", "PART_ID", "Pick", "Renderer"]
+__all__ = ["DEFAULT_COLORS", "INK_GROUP", "PART_ID", "Pick", "Renderer"]

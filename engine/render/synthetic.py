@@ -110,7 +110,7 @@ def synthetic_face(subdivisions: int = 5) -> Character:
     dense = np.exp(-((dist / 0.11) ** 2))
     region_of = np.array([j.region for j in joints])
     y = v[:, 1]
-    dense[:, np.isin(region_of, ["brow_R", "brow_L"])] *= (y > 0.3)[:, None]
+    dense[:, np.isin(region_of, ["brow_R", "brow_L"])] *= (y > 0.36)[:, None]
     dense[:, region_of == "mouth_upper"] *= ((y > -0.52) & (y < -0.2))[:, None]
     dense[:, region_of == "mouth_lower"] *= (y < -0.52)[:, None]
     dense[:, region_of == "jaw"] *= (y < -0.55)[:, None]

@@ -155,15 +155,30 @@ def test_highlight_tints_that_region(renderer, face):
     assert ys.min() > nose_y  # the brows do not light up
 
 
-def test_transparent_background_and_straight_alpha(renderer):
+def test_transparent_background_and_straight_alpha(ctx, face, renderer):
+    from engine.render import Renderer
+
     img = renderer.render(background=(0, 0, 0, 0))
     assert img[0, 0, 3] == 0 and img[-1, -1, 3] == 0
-    alpha = img[..., 3]
+    assert ((img[..., 3] == 0) | (img[..., 3] == 255)).all()  # ink lines cover the edges
+    fine = Renderer(ctx, face, size=SIZE, samples=4, supersample=2)
+    try:
+        soft = fine.render(background=(0, 0, 0, 0))
+        opaque = fine.render(background=BG)
+    finally:
+        fine.release()
+    alpha = soft[..., 3]
     assert (alpha == 255).mean() > 0.15
     edge = (alpha > 0) & (alpha < 255)
-    assert edge.any(), "MSAA gives soft edges"
-    # un-premultiplied: edge pixels are about as bright as the outline ink, not darkened to 0
-    assert img[edge][:, :3].max() > 20
+    assert edge.sum() > 200, "supersampling gives soft edges"
+    assert (alpha[_mask(opaque)] > 0).mean() > 0.97  # the same face, now on nothing
+    # straight alpha: the soft outer edge keeps the ink's colour (about the opaque render's
+    # colour there) instead of being darkened towards black by its coverage
+    outer = edge & (alpha < 128)
+    assert outer.sum() > 50
+    ink = soft[outer][:, :3].astype(int).mean()
+    premultiplied = (soft[outer][:, :3].astype(int) * alpha[outer, None] // 255).mean()
+    assert ink > 1.5 * premultiplied
 
 
 def test_three_quarter_view_and_resize(renderer, face):

@@ -1,19 +1,23 @@
-// Toon pass, vertex stage. GPU_SKINNING = 1 skins here from the joint-offset uniform array;
-// 0 takes positions that were already skinned on the CPU (the faster path on llvmpipe).
+// Toon pass, vertex stage. Kept lean: on llvmpipe every attribute and varying is CPU work.
+// GPU_SKINNING = 1 skins here from the joint-offset uniform array; 0 takes positions already
+// skinned on the CPU (faster on llvmpipe). HIGHLIGHT = 1 adds the region glow.
 in vec3 in_pos;
 in vec3 in_normal;
 in int in_part;
+#if GPU_SKINNING || HIGHLIGHT
 in ivec4 in_joints;
 in vec4 in_weights;
+#endif
 
 uniform mat4 u_view;
 uniform mat4 u_proj;
-uniform float u_mask[MAX_JOINTS];  // 1 for the joints of the highlighted region
 
-out vec3 v_normal;    // view space
-out vec3 v_view_pos;  // view space
-out float v_glow;     // how much the highlighted region moves this vertex (0..1)
+out vec3 v_normal;  // view space
 flat out int v_part;
+#if HIGHLIGHT
+uniform float u_mask[MAX_JOINTS];  // 1 for the joints of the highlighted region
+out float v_glow;                  // how much the highlighted region moves this vertex
+#endif
 
 #include "common_skin.glsl"
 
@@ -22,11 +26,11 @@ void main() {
 #if GPU_SKINNING
     p += skin_offset(in_joints, in_weights);
 #endif
-    vec4 view_pos = u_view * vec4(p, 1.0);
-    v_view_pos = view_pos.xyz;
     v_normal = mat3(u_view) * in_normal;
     v_part = in_part;
+#if HIGHLIGHT
     v_glow = in_weights.x * u_mask[in_joints.x] + in_weights.y * u_mask[in_joints.y]
            + in_weights.z * u_mask[in_joints.z] + in_weights.w * u_mask[in_joints.w];
-    gl_Position = u_proj * view_pos;
+#endif
+    gl_Position = u_proj * (u_view * vec4(p, 1.0));
 }

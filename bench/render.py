@@ -1,0 +1,149 @@
+"""Renderer benchmarks (issue 4 §3): one interactive frame and the bare render floor.
+
+- ``render.frame_ms_{10k,50k,100k,200k}``: one interactive frame while a stroke is drawn on
+  the mouth_lower canvas: the stroke so far → canvas curve → ``engine.solve.solve`` → skinning
+  → toon pass + ink-line pass at 1280×720 → readback to numpy. Every frame
+  has a new stroke sample (so a new pose); median over 40 frames.
+- ``render.floor_ms_*``: the bare render + readback of the same mesh, unposed, same settings.
+- ``render.ratio_100k``: frame / floor at 100k triangles (target ≤ 1.5).
+- ``render.frame_ms_100k_gpu_skinning`` / ``..._cpu_skinning``: the frame with each skinning
+  path forced (the default, "auto", picks CPU skinning on llvmpipe; see docs/rendering.md).
+- ``render.frame_ms_100k_msaa4`` / ``render.floor_ms_100k_msaa4``: the same with 4x MSAA (the
+  main figures use ``samples=0``, the interactive setting on llvmpipe).
+- ``render.triangles_*``: the actual triangle counts of the meshes measured.
+Meshes are made by subdividing a shipped character (engine.render.synthetic.scaled_character);
+until content/ ships characters, the synthetic test face.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from bench import median_ms
+
+log = logging.getLogger(__name__)
+
+SIZE = (1280, 720)
+TARGETS = {"10k": 10_000, "50k": 50_000, "100k": 100_000, "200k": 200_000}
+FRAMES = 40
+# The interactive setting on llvmpipe: no MSAA (4x MSAA doubles the raster cost there; the
+# ink lines hide most stair-steps). The 4x numbers are measured too (render.*_msaa4).
+SAMPLES = 0
+
+
+def base_character():
+    """The smallest shipped character (so every target can be reached by subdividing it),
+    or the synthetic test face when content/ has none yet."""
+    try:
+        from content import list_characters, load_character
+
+        chars = [load_character(c) for c in list_characters()]
+        if chars:
+            return min(chars, key=lambda c: len(c.mesh.faces))
+    except Exception as exc:  # content not built yet (or broken): still measure the renderer
+        log.warning("no shipped characters (%s); benchmarking the synthetic test face", exc)
+    from engine.render.synthetic import synthetic_face
+
+    return synthetic_face(subdivisions=4)
+
+
+def stroke_frames(character, region: str = "mouth_lower", frames: int = FRAMES):
+    """Callables, one per frame: each draws the stroke up to one more sample, solves and
+    returns the joints — the engine side of an interactive frame."""
+    from engine.sketch import canvas_curve
+    from engine.solve import solve
+    from engine.stroke import Stroke
+
+    rig = character.rig
+    canvas = rig.region(region).canvas
+    t = np.linspace(0.0, 1.0, frames + 4)
+    pts = np.column_stack([0.05 + 0.9 * t, 0.3 + 0.5 * np.sin(np.pi * t)])  # a big frown-down
+    panel = canvas.denormalize(pts)
+    state = {"k": 3}
+
+    def frame(pose_base):
+        k = state["k"]
+        state["k"] = 3 + (k - 2) % (len(panel) - 3)
+        curve = canvas_curve(rig, region, Stroke.from_points(panel[:k]))
+        return solve(rig, pose_base.with_curve(region, curve))
+
+    return frame
+
+
+def measure(renderer, character, camera, frames: int = FRAMES) -> tuple[float, float]:
+    """(frame_ms, floor_ms) for a renderer already holding ``character``."""
+    from engine.pose import Pose
+
+    next_joints = stroke_frames(character)
+    pose = Pose()
+    floor = median_ms(lambda: renderer.render(None, camera), repeat=frames, warmup=3)
+    frame = median_ms(lambda: renderer.render(next_joints(pose), camera), repeat=frames, warmup=3)
+    return frame, floor
+
+
+def _details(ctx, character, camera) -> dict[str, float | str]:
+    """The 100k extras: each skinning path forced, MSAA, and the engine-side parts."""
+    from engine.pose import Pose
+    from engine.render import Renderer
+
+    out: dict[str, float | str] = {}
+    for mode in ("gpu", "cpu"):
+        forced = Renderer(ctx, character, size=SIZE, samples=SAMPLES, skinning=mode)
+        out[f"render.frame_ms_100k_{mode}_skinning"] = measure(forced, character, camera)[0]
+        forced.release()
+    msaa = Renderer(ctx, character, size=SIZE, samples=4)
+    frame, floor = measure(msaa, character, camera)
+    out["render.frame_ms_100k_msaa4"], out["render.floor_ms_100k_msaa4"] = frame, floor
+    msaa.release()
+    next_joints = stroke_frames(character)
+    out["render.solve_ms_100k"] = median_ms(lambda: next_joints(Pose()), FRAMES)
+    joints = next_joints(Pose())
+    out["render.skin_numpy_ms_100k"] = median_ms(lambda: character.posed_vertices(joints), FRAMES)
+    return out
+
+
+def run() -> dict[str, float | str]:
+    from engine.camera import front
+    from engine.render import Renderer, create_offscreen_context
+    from engine.render.synthetic import scaled_character
+
+    ctx = create_offscreen_context()
+    base = base_character()
+    base.rig.warm()
+    figures: dict[str, float | str] = {"render.character": base.id, "render.samples": SAMPLES}
+    renderer = None
+    for label, target in TARGETS.items():
+        t0 = time.perf_counter()
+        character = scaled_character(base, target)
+        log.info(
+            "scaled %s to %d triangles in %.1f s",
+            base.id,
+            len(character.mesh.faces),
+            time.perf_counter() - t0,
+        )
+        if renderer is None:
+            renderer = Renderer(ctx, character, size=SIZE, samples=SAMPLES)
+        else:
+            renderer.set_character(character)
+        camera = front(renderer.bounds, *SIZE)
+        frame, floor = measure(renderer, character, camera)
+        figures[f"render.frame_ms_{label}"] = frame
+        figures[f"render.floor_ms_{label}"] = floor
+        figures[f"render.triangles_{label}"] = float(len(character.mesh.faces))
+        if label == "100k":
+            figures["render.ratio_100k"] = round(frame / floor, 3)
+            figures["render.skinning_auto"] = renderer.skinning
+            figures.update(_details(ctx, character, camera))
+    renderer.release()
+    ctx.release()
+    return figures
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import json
+
+    logging.basicConfig(level=logging.INFO)
+    print(json.dumps(run(), indent=2))
