@@ -457,6 +457,10 @@ class App:
         self.event_log.record("session_end", frames=self.frames, game_time=round(self.time, 2))
         self.event_log.close()
         self._views.clear()
+        from game.widgets import icons, theme
+
+        theme.font.cache_clear()  # fonts die with pygame.quit(); a later App makes new ones
+        icons.icon.cache_clear()
         pygame.quit()
 
     # --- screenshots -------------------------------------------------------------------------

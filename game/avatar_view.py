@@ -11,12 +11,16 @@ preview keeps the game playable; the App logs why once.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import logging
 
 import numpy as np
 import pygame
 
 from engine import camera as cam
+from engine.pose import Pose
+from engine.solve import neutral_curve
 
 log = logging.getLogger(__name__)
 
@@ -203,3 +207,82 @@ class AvatarView:
         except TypeError:
             img = self._renderer.thumbnail(np.asarray(joints, np.float64), size=size)
         return rgba_to_surface(img)
+
+
+# --- a demo provider: the renderer's synthetic face, for tests and screenshots without content ---
+
+
+@functools.lru_cache(maxsize=2)
+def _base_face(subdivisions: int = 4):
+    from engine.render.synthetic import synthetic_face
+
+    return synthetic_face(subdivisions)
+
+
+def twin(ch):
+    palette = dict(ch.palette)
+    palette["skin"] = (0.80, 0.66, 0.52)
+    palette["brow"] = (0.12, 0.10, 0.10)
+    return dataclasses.replace(ch, id="twin", name="Twin", palette=palette)
+
+
+def make_presets(rig) -> dict[str, Pose]:
+    def shifted(region, dy_ends=0.0, dy_mid=0.0):
+        c = neutral_curve(rig, region)
+        p = c.points.copy()
+        n = len(p)
+        w = np.abs(np.linspace(-1, 1, n))
+        p[:, 1] += dy_ends * w + dy_mid * (1 - w)
+        return c.with_points(p)
+
+    return {
+        "neutral": Pose(),
+        "joy": Pose(
+            {
+                "mouth_upper": shifted("mouth_upper", -0.35, 0.0),
+                "mouth_lower": shifted("mouth_lower", -0.2, 0.15),
+            }
+        ),
+        "sadness": Pose(
+            {
+                "mouth_upper": shifted("mouth_upper", 0.3, 0.0),
+                "brow_R": shifted("brow_R", 0.2, -0.1),
+                "brow_L": shifted("brow_L", 0.2, -0.1),
+            }
+        ),
+        "surprise": Pose(
+            {
+                "mouth_lower": shifted("mouth_lower", 0.3, 0.6),
+                "brow_R": shifted("brow_R", -0.35, -0.35),
+                "brow_L": shifted("brow_L", -0.35, -0.35),
+            }
+        ),
+    }
+
+
+class DemoProvider:
+    """Characters from engine.render.synthetic (the face and a recoloured twin) with a few
+    presets made from neutral curves: what tests and the screenshot tour use when no
+    characters are shipped."""
+
+    def __init__(self, subdivisions: int = 4) -> None:
+        self.face = _base_face(subdivisions)
+        self.chars = {"testface": self.face, "twin": twin(self.face)}
+        self._presets = make_presets(self.face.rig)
+        self.loads = 0
+
+    def list(self):
+        return list(self.chars)
+
+    def load(self, cid):
+        self.loads += 1
+        return self.chars[cid]
+
+    def presets(self):
+        return list(self._presets)
+
+    def preset(self, name):
+        return self._presets[name]
+
+    def sketch_background(self, size):
+        raise FileNotFoundError("no sketch drawing in tests")

@@ -30,9 +30,16 @@ class Widget:
 class Group:
     """Widgets in z order (last on top); routes pointer events with capture."""
 
+    visible = True
+    enabled = True
+
     def __init__(self, widgets=()) -> None:
         self.widgets: list[Widget] = list(widgets)
         self.owner: dict[str, Widget] = {}
+
+    def hit(self, x: float, y: float) -> bool:
+        """A group nests inside another group: it is hit where one of its widgets is."""
+        return any(w.hit(x, y) for w in self.widgets)
 
     def add(self, *ws: Widget) -> None:
         self.widgets.extend(ws)

@@ -1,0 +1,249 @@
+"""`buildaface play`: start the game (windowed, fullscreen or kiosk).
+
+Also ``--screenshots DIR`` (every scene at 1280×720 and 1024×768, driven by synthetic events;
+used by ``make screenshots``) and ``--startup-probe`` (print the seconds from process start to
+the first interactive frame, then exit; used by the benchmark)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+PROCESS_START = time.perf_counter()
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
+    if not (320 <= w <= 8192 and 240 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"size {w}x{h} is outside 320x240 .. 8192x8192")
+    return w, h
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("play", help="play Build a Face")
+    p.add_argument("--fullscreen", action="store_true", help="fill the screen")
+    p.add_argument(
+        "--kiosk",
+        action="store_true",
+        help="fullscreen, no exit by keys or window controls; hold a screen corner "
+        "for 3 s for the grown-ups PIN pad",
+    )
+    p.add_argument(
+        "--size",
+        type=parse_size,
+        default=(1280, 720),
+        metavar="WxH",
+        help="window size (default 1280x720)",
+    )
+    p.add_argument("--screenshots", metavar="DIR", help="save a screenshot of every scene, exit")
+    p.add_argument("--startup-probe", action="store_true", help=argparse.SUPPRESS)
+    p.set_defaults(handler=run)
+
+
+def _screenshot_provider(args):
+    """The shipped characters; the renderer's synthetic test face while none are shipped."""
+    try:
+        import content
+
+        if content.list_characters():
+            return None
+    except (ImportError, AttributeError) as exc:
+        print(f"no shipped characters yet ({exc}); screenshots use the synthetic test face")
+    from game.avatar_view import DemoProvider
+
+    return DemoProvider()
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.screenshots:
+        os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
+        os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+        for path in take_screenshots(args.screenshots, _screenshot_provider(args)):
+            print(path)
+        return 0
+    from game.app import App
+    from game.scenes.start import StartScene
+
+    app = App(args.size, fullscreen=args.fullscreen, kiosk=args.kiosk)
+    app.push(StartScene(app))
+    if args.startup_probe:
+
+        def ready():
+            print(f"first_frame_s {time.perf_counter() - PROCESS_START:.3f}", flush=True)
+
+        app.run(max_frames=1, on_first_frame=ready)
+        return 0
+    app.run()
+    return 0
+
+
+# --- the screenshot tour ------------------------------------------------------------------------
+SHOT_SIZES = ((1280, 720), (1024, 768))
+
+
+def _stroke(app, points, finger_id=None):
+    """Feed a drag along ``points`` (window pixels) as mouse or finger events."""
+    from game import input as gi
+
+    if finger_id is None:
+        app.step(1 / 60, [gi.mouse_down(*points[0])])
+        for p in points[1:]:
+            app.step(1 / 60, [gi.mouse_move(*p, buttons=(1, 0, 0))])
+        return lambda: app.step(1 / 60, [gi.mouse_up(*points[-1])])
+    app.step(1 / 60, [gi.finger(gi.DOWN, finger_id, *points[0], app.size)])
+    for p in points[1:]:
+        app.step(1 / 60, [gi.finger(gi.MOVE, finger_id, *p, app.size)])
+    return lambda: app.step(1 / 60, [gi.finger(gi.UP, finger_id, *points[-1], app.size)])
+
+
+def canvas_stroke_points(scene, region: str, shape: str = "smile", n: int = 24):
+    """Window pixels of a stroke across ``region``'s canvas (smile, frown or raise)."""
+    rect = scene.panel.canvas_px(scene.editor.rig.region(region).canvas)
+    pts = []
+    for i in range(n):
+        u = i / (n - 1)
+        x = rect.x + rect.w * (0.06 + 0.88 * u)
+        bend = (2 * u - 1) ** 2
+        if shape == "smile":
+            y = rect.y + rect.h * (0.15 + 0.7 * (1 - bend))
+        elif shape == "frown":
+            y = rect.y + rect.h * (0.85 - 0.7 * (1 - bend))
+        else:
+            y = rect.y + rect.h * (0.2 + 0.1 * bend)
+        pts.append((x, y))
+    return pts
+
+
+def take_screenshots(out_dir, provider=None, sizes=SHOT_SIZES) -> list[str]:
+    """Drive every scene with synthetic pointer events and save PNGs into ``out_dir``."""
+    import tempfile
+    from pathlib import Path
+
+    from game.app import App
+    from game.eventlog import MemoryEventLog
+    from game.scenes.attract import AttractScene
+    from game.scenes.build_a_face import BuildAFaceScene
+    from game.scenes.character_select import CharacterSelectScene
+    from game.scenes.export import ExportScene
+    from game.scenes.grownups import GrownUpsScene
+    from game.scenes.mode_select import ModeSelectScene
+    from game.scenes.pin_pad import PinPadScene
+    from game.scenes.start import StartScene
+    from game.scenes.timeline_files import TimelineFilesScene
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    saved = []
+    with tempfile.TemporaryDirectory() as data:
+        for w, h in sizes:
+            app = App(
+                (w, h),
+                data_dir=Path(data),
+                event_log=MemoryEventLog(),
+                provider=provider,
+                wall_clock=lambda: 1_700_000_000.0,
+            )
+
+            def shot(name, app=app, w=w, h=h):
+                path = out / f"{name}-{w}x{h}.png"
+                app.screenshot(path)
+                saved.append(str(path))
+
+            def settle(seconds=0.5, app=app):
+                for _ in range(int(seconds * 60)):
+                    app.step(1 / 60)
+
+            app.push(StartScene(app))
+            settle(0.3)
+            shot("01-start")
+            app.push(CharacterSelectScene(app))
+            settle(0.1)
+            shot("02-character-select")
+            app.push(ModeSelectScene(app))
+            settle(0.1)
+            shot("03-mode-select")
+            scene = app.push(BuildAFaceScene(app))
+            settle(0.1)
+            shot("04-build-a-face")
+            rig = scene.editor.rig
+            names = {r.name for r in rig.regions}
+            mouth = "mouth_upper" if "mouth_upper" in names else rig.regions[-1].name
+            finish = _stroke(app, canvas_stroke_points(scene, mouth, "smile"), finger_id=1)
+            settle(0.05)
+            shot("05-drawing")
+            finish()
+            for region in ("brow_R", "brow_L"):
+                if region in names:
+                    _stroke(app, canvas_stroke_points(scene, region, "raise"))()
+            scene.save_pose()
+            # drag the middle edit point of the mouth curve down (a bigger smile)
+            curve = scene.editor.pose.curves[mouth]
+            canvas = rig.region(mouth).canvas
+            pts = scene.panel.canvas_points_px(canvas, curve.points)
+            mid = pts[len(pts) // 2]
+            drag = [(mid[0], mid[1] + k * 3) for k in range(10)]
+            finish = _stroke(app, drag)
+            settle(0.05)
+            shot("06-edit-point")
+            finish()
+            scene.save_pose()
+            presets = scene._preset_names()
+            for name in ("surprise", "sadness", "joy"):
+                if name in presets:
+                    scene.use_preset(name)
+                    scene.save_pose()
+            scene.tap_key(1)
+            settle(1.6)
+            shot("07-timeline")
+            scene.tap_key(1)
+            scene.toggle_play()
+            settle(1.3)
+            shot("08-playing")
+            scene.toggle_play()
+            scene.stop()
+            scene.toggle_face_mode()
+            scene.view.orbit(-70, -25)
+            ar = scene.avatar_rect
+            face_pts = [
+                (ar.centerx - ar.w * 0.12 + k * ar.w * 0.012, ar.centery + ar.h * 0.18)
+                for k in range(20)
+            ]
+            finish = _stroke(app, face_pts)
+            settle(0.1)
+            shot("09-draw-on-face")
+            finish()
+            scene.toggle_chooser()
+            settle(0.1)
+            shot("10-switch-character")
+            scene.toggle_chooser()
+            scene.save_timeline()
+            app.push(ExportScene(app, scene))
+            settle(0.1)
+            shot("11-export")
+            app.pop()
+            app.push(
+                TimelineFilesScene(
+                    app, scene.timelines_dir(), scene.load_timeline_file, scene.view, scene.editor
+                )
+            )
+            settle(0.1)
+            shot("12-open-timeline")
+            app.pop()
+            app.push(PinPadScene(app))
+            for d in "12":
+                app.find(PinPadScene).pad.press(d)
+            settle(0.1)
+            shot("13-pin-pad")
+            app.pop()
+            app.push(GrownUpsScene(app))
+            settle(0.1)
+            shot("14-grown-ups")
+            app.reset(AttractScene(app))
+            settle(2.0)
+            shot("15-attract")
+            app.close()
+    return saved

@@ -1,0 +1,238 @@
+import numpy as np
+
+from engine.pose import Pose
+from game import input as gi
+from tests.game.helpers import DT, canvas_stroke_points, drag, line, tap, tap_button
+
+
+def _box(scene, region, pad=30):
+    """Pixel box (x0, y0, x1, y1) around a region's neutral joints in the avatar image."""
+    p = scene.view.camera.project(scene.editor.rig.region_neutral(region))
+    x0, y0 = p[:, :2].min(axis=0) - pad
+    x1, y1 = p[:, :2].max(axis=0) + pad
+    return int(x0), int(y0), int(x1), int(y1)
+
+
+def _diff(a, b, box):
+    x0, y0, x1, y1 = box
+    return float(np.abs(a[y0:y1, x0:x1, :3].astype(int) - b[y0:y1, x0:x1, :3].astype(int)).mean())
+
+
+def test_stroke_on_the_mouth_canvas_changes_the_mouth_pixels(face):
+    app, scene = face
+    before = scene.view.image(scene.editor.joints)
+    # the lower lip pulled down opens the mouth onto its dark interior
+    drag(app, canvas_stroke_points(scene, "mouth_lower", "smile"))
+    assert "mouth_lower" in scene.editor.pose.curves
+    after = scene.view.image(scene.editor.joints)
+    mouth = _diff(before, after, _box(scene, "mouth_lower"))
+    brow = _diff(before, after, _box(scene, "brow_R", pad=8))
+    assert mouth > 2.0, mouth
+    assert brow < mouth / 4, (brow, mouth)
+    assert app.event_log.count("curve_created") == 1 and app.event_log.count("stroke") == 1
+
+
+def test_the_region_follows_the_stroke_before_pointer_up(face):
+    app, scene = face
+    pts = canvas_stroke_points(scene, "mouth_upper", "frown")
+    drag(app, pts[:14], release=False)
+    assert scene.hot == "mouth_upper" and scene.glow_region() == "mouth_upper"
+    assert "mouth_upper" not in scene.editor.pose.curves  # not committed yet
+    rows = scene.editor.rig.region_joints["mouth_upper"]
+    moved = np.abs(scene.editor.joints[rows] - scene.editor.rig.neutral[rows]).max()
+    assert moved > 1e-3
+    for p in pts[14:]:
+        app.step(DT, [gi.mouse_move(*p)])
+    app.step(DT, [gi.mouse_up(*pts[-1])])
+    assert "mouth_upper" in scene.editor.pose.curves and scene.hot is None
+
+
+def test_dragging_an_edit_point_changes_the_pose(face):
+    app, scene = face
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    curve = scene.editor.pose.curves["mouth_upper"]
+    canvas = scene.editor.rig.region("mouth_upper").canvas
+    pts = scene.panel.canvas_points_px(canvas, curve.points)
+    x, y = pts[2]
+    joints_before = scene.editor.joints.copy()
+    drag(app, line((x, y), (x, y + 40), 8))
+    new = scene.editor.pose.curves["mouth_upper"]
+    assert new.points[2, 1] > curve.points[2, 1] + 0.2
+    np.testing.assert_allclose(np.delete(new.points, 2, axis=0), np.delete(curve.points, 2, axis=0))
+    assert not np.allclose(scene.editor.joints, joints_before)
+    assert app.event_log.count("curve_modified") == 1
+    assert app.event_log.count("curve_created") == 1  # editing is not a new stroke
+
+
+def test_eraser_undo_redo_reset_keep_state_consistent(face):
+    app, scene = face
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    drag(app, canvas_stroke_points(scene, "brow_L", "raise"))
+    assert set(scene.editor.pose.curves) == {"mouth_upper", "brow_L"}
+    tap_button(app, scene, "eraser")
+    assert scene.eraser
+    cr = scene.panel.canvas_px(scene.editor.rig.region("brow_L").canvas)
+    tap(app, *cr.center)
+    assert set(scene.editor.pose.curves) == {"mouth_upper"}
+    tap_button(app, scene, "eraser")
+    tap_button(app, scene, "undo")
+    assert set(scene.editor.pose.curves) == {"mouth_upper", "brow_L"}
+    tap_button(app, scene, "redo")
+    assert set(scene.editor.pose.curves) == {"mouth_upper"}
+    assert not scene.find_button("redo").enabled
+    tap_button(app, scene, "reset")
+    assert not scene.editor.pose.curves
+    np.testing.assert_allclose(scene.editor.joints, scene.editor.rig.neutral)
+    tap_button(app, scene, "undo")
+    assert set(scene.editor.pose.curves) == {"mouth_upper"}
+    kinds = app.event_log.kinds()
+    for k in ("curve_deleted", "undo", "redo", "pose_reset"):
+        assert k in kinds
+
+
+def test_preset_loads_editable_curves(face):
+    app, scene = face
+    tap_button(app, scene, "preset_joy")
+    preset = app.provider.preset("joy")
+    assert scene.editor.pose.same(preset.named(scene.editor.pose.name))
+    assert app.event_log.events[-1]["kind"] == "preset_used"
+    # its curve shows edit points that can be dragged
+    curve = scene.editor.pose.curves["mouth_upper"]
+    canvas = scene.editor.rig.region("mouth_upper").canvas
+    x, y = scene.panel.canvas_points_px(canvas, curve.points)[0]
+    drag(app, line((x, y), (x, y - 30), 6))
+    assert scene.editor.pose.curves["mouth_upper"].points[0, 1] < curve.points[0, 1] - 0.1
+
+
+def test_character_switch_keeps_the_pose(face):
+    app, scene = face
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    pose = scene.editor.pose
+    joints_a = scene.editor.joints.copy()
+    tap_button(app, scene, "character")
+    assert scene.chooser_open
+    tap_button(app, scene, "switch_twin")
+    assert scene.character.id == "twin" and scene.view.character.id == "twin"
+    assert scene.editor.pose is pose
+    # the same synthetic geometry: the retargeted pose solves to the same joints
+    np.testing.assert_allclose(scene.editor.joints, joints_a, atol=1e-9)
+    assert app.event_log.events[-1]["kind"] == "character_changed"
+    tap_button(app, scene, "undo")  # history survives the switch
+    assert not scene.editor.pose.curves
+
+
+def test_exaggeration_slider_changes_the_regions_d(face):
+    app, scene = face
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    assert scene.selected == "mouth_upper" and scene.slider.enabled
+    joints = scene.editor.joints.copy()
+    r = scene.slider.rect
+    drag(app, line((r.centerx, r.bottom - r.w // 2), (r.centerx, r.top), 8))
+    assert scene.editor.pose.d_factor("mouth_upper") > 2.5
+    rows = scene.editor.rig.region_joints["mouth_upper"]
+    assert np.abs(scene.editor.joints[rows] - joints[rows]).max() > 1e-3
+    assert app.event_log.count("d_changed") == 1  # one entry per drag, not per move
+
+
+def test_second_finger_never_corrupts_the_first_stroke(face):
+    app, scene = face
+    pts = canvas_stroke_points(scene, "mouth_upper", "smile")
+    other = canvas_stroke_points(scene, "brow_R", "raise")
+    size = app.size
+    app.step(DT, [gi.finger(gi.DOWN, 1, *pts[0], size)])
+    app.step(DT, [gi.finger(gi.DOWN, 2, *other[0], size)])
+    for i in range(1, len(pts)):
+        evs = [gi.finger(gi.MOVE, 1, *pts[i], size)]
+        if i < len(other):
+            evs.append(gi.finger(gi.MOVE, 2, *other[i], size))
+        app.step(DT, evs)
+    app.step(DT, [gi.finger(gi.UP, 2, *other[-1], size)])
+    app.step(DT, [gi.finger(gi.UP, 1, *pts[-1], size)])
+    # the mouth curve is exactly the one-finger stroke's curve
+    alone = face_alone_curve(app, pts)
+    np.testing.assert_allclose(scene.editor.pose.curves["mouth_upper"].points, alone.points)
+    assert "brow_R" not in scene.editor.pose.curves
+
+
+def face_alone_curve(app, pts):
+    """The curve one finger alone draws along ``pts`` (same pixel → panel mapping)."""
+    from engine.sketch import canvas_curve
+    from engine.stroke import Stroke
+
+    scene = app.top
+    samples = [scene.panel.to_panel(x, y) for x, y in pts]
+    return canvas_curve(scene.editor.rig, "mouth_upper", Stroke.from_points(np.array(samples)))
+
+
+def test_draw_on_face_makes_a_mesh_curve(face):
+    app, scene = face
+    tap_button(app, scene, "draw_on_face")
+    assert scene.face_mode
+    cam = scene.view.camera
+    p = cam.project(scene.editor.rig.region_neutral("mouth_upper"))[:, :2]
+    ar = scene.avatar_rect
+    pts = [(ar.x + x, ar.y + y - 6) for x, y in np.linspace(p[0], p[-1], 12)]
+    drag(app, pts)
+    curve = scene.editor.pose.curves.get("mouth_upper")
+    assert curve is not None and curve.kind in ("mesh", "billboard")
+    assert app.event_log.events[-1]["kind"] == "curve_created"
+
+
+def test_stroke_leaving_the_face_uses_a_billboard(face):
+    app, scene = face
+    tap_button(app, scene, "draw_on_face")
+    cam = scene.view.camera
+    ar = scene.avatar_rect
+    p = cam.project(scene.editor.rig.region_neutral("brow_L"))[:, :2]
+    start = (ar.x + p[1][0], ar.y + p[1][1])
+    pts = line(start, (ar.right - 20, ar.y + 20), 14)  # ends off the head
+    drag(app, pts)
+    curve = scene.editor.pose.curves.get("brow_L")
+    assert curve is not None and curve.kind == "billboard"
+
+
+def test_orbit_by_right_drag_and_two_fingers_then_face_front(face):
+    app, scene = face
+    ar = scene.avatar_rect
+    c = ar.center
+    drag(app, line(c, (c[0] + 120, c[1]), 6), button=3)
+    assert abs(scene.view.yaw) > 20
+    tap_button(app, scene, "face_front")
+    assert scene.view.is_front
+    size = app.size
+    app.step(
+        DT,
+        [
+            gi.finger(gi.DOWN, 1, c[0] - 50, c[1], size),
+            gi.finger(gi.DOWN, 2, c[0] + 50, c[1], size),
+        ],
+    )
+    for k in range(1, 8):
+        app.step(
+            DT,
+            [
+                gi.finger(gi.MOVE, 1, c[0] - 50, c[1] + 10 * k, size),
+                gi.finger(gi.MOVE, 2, c[0] + 50, c[1] + 10 * k, size),
+            ],
+        )
+    app.step(
+        DT,
+        [
+            gi.finger(gi.UP, 1, c[0] - 50, c[1] + 70, size),
+            gi.finger(gi.UP, 2, c[0] + 50, c[1] + 70, size),
+        ],
+    )
+    assert abs(scene.view.pitch) > 10 and not scene.editor.pose.curves
+
+
+def test_every_tap_is_logged(face):
+    app, scene = face
+    n = app.event_log.count("tap")
+    tap(app, 5, 400)
+    tap_button(app, scene, "eraser")
+    assert app.event_log.count("tap") == n + 2
+
+
+def test_pose_is_empty_on_entry(face):
+    _app, scene = face
+    assert scene.editor.pose.same(Pose())
