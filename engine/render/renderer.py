@@ -190,14 +190,20 @@ class Renderer:
     ``skinning``: ``"gpu"`` (vertex shader, joint offsets as a uniform array), ``"cpu"``
     (sparse-matrix skinning in numpy, positions written to the vertex buffer) or ``"auto"``:
     CPU on software rasterizers (llvmpipe, where vertex shading is CPU work done per pass,
-    measured faster, see docs/rendering.md), GPU on real GPUs."""
+    measured faster, see docs/rendering.md), GPU on real GPUs.
+
+    ``samples``: MSAA samples (clamped to what the context supports); None picks 0 on software
+    rasterizers (MSAA doubles llvmpipe's raster cost; the ink lines hide most stair-steps)
+    and 4 on GPUs. ``render(..., samples=4)`` overrides it for one still frame.
+    ``supersample``: render at N× the size and average down (stills: soft ink lines).
+    ``line_px``: ink-line tap distance (default: 1 px per 480 px of the shorter side)."""
 
     def __init__(
         self,
         ctx,
         character: Character,
         size: tuple[int, int] = (512, 512),
-        samples: int = 4,
+        samples: int | None = None,
         skinning: str = "auto",
         line_px: int | None = None,
         supersample: int = 1,
@@ -209,6 +215,8 @@ class Renderer:
         if skinning == "auto":
             skinning = "cpu" if is_software(ctx) else "gpu"
         self.skinning = skinning
+        if samples is None:  # auto: MSAA doubles the raster cost on llvmpipe
+            samples = 0 if is_software(ctx) else 4
         self.samples = self._clamp_samples(samples)
         if supersample < 1:
             raise ValueError(f"supersample must be at least 1, got {supersample}")

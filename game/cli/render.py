@@ -1,0 +1,330 @@
+"""`buildaface render | retarget | animate | contact-sheet`: the renderer from the command line.
+
+- ``render``: one character, one pose (a pose file or a preset name), one view → PNG;
+- ``retarget``: one pose on every character side by side, labelled (thesis §3.6.4);
+- ``animate``: a timeline file on a character → GIF (pillow) or MP4 (imageio-ffmpeg);
+- ``contact-sheet``: every character × every preset, the picture in the README.
+
+Heavy imports (moderngl, content, pillow) happen inside the handlers."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from game.cli import CommandError
+
+VIEWS = ("front", "three-quarter")
+DEFAULT_BACKGROUND = "#e6f0fa"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("render", help="render a character in a pose to a PNG")
+    p.add_argument("--character", required=True, help="character id or package folder")
+    p.add_argument("--pose", default="neutral", help="a pose file (.json) or a preset name")
+    _common(p, "512x512")
+    p.add_argument("--highlight", default=None, help="a region whose skin glows")
+    p.add_argument("--out", required=True, help="output PNG")
+    p.set_defaults(handler=cmd_render)
+
+    p = sub.add_parser("retarget", help="one pose on every character, side by side")
+    p.add_argument("--pose", required=True, help="a pose file (.json) or a preset name")
+    p.add_argument("--characters", default="", help="comma-separated ids (default: all)")
+    _common(p, "320x320")
+    p.add_argument("--out", required=True, help="output PNG")
+    p.set_defaults(handler=cmd_retarget)
+
+    p = sub.add_parser("animate", help="render a timeline to a GIF or MP4")
+    p.add_argument("--timeline", required=True, help="a timeline file (buildaface.timeline/1)")
+    p.add_argument("--character", required=True, help="character id or package folder")
+    p.add_argument("--fps", type=int, default=15, help="frames per second (default 15)")
+    _common(p, "384x384")
+    p.add_argument("--out", required=True, help="output .gif or .mp4")
+    p.set_defaults(handler=cmd_animate)
+
+    p = sub.add_parser("contact-sheet", help="every character x every preset in one image")
+    p.add_argument("--characters", default="", help="comma-separated ids (default: all)")
+    p.add_argument("--presets", default="", help="comma-separated presets (default: all)")
+    _common(p, "220x220")
+    p.add_argument("--out", required=True, help="output PNG")
+    p.set_defaults(handler=cmd_contact_sheet)
+
+
+def _common(p: argparse.ArgumentParser, size: str) -> None:
+    p.add_argument("--size", default=size, help=f"WxH in pixels (default {size})")
+    p.add_argument("--view", default="front", choices=VIEWS)
+    p.add_argument(
+        "--background",
+        default=DEFAULT_BACKGROUND,
+        help=f"#RRGGBB, #RRGGBBAA or 'transparent' (default {DEFAULT_BACKGROUND})",
+    )
+    p.add_argument("--samples", type=int, default=4, help="MSAA samples (default 4)")
+
+
+# --- parsing helpers ----------------------------------------------------------------------
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise CommandError(f"--size must look like 640x480, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise CommandError(f"--size must be between 16 and 8192 pixels a side, got {text!r}")
+    return w, h
+
+
+def parse_color(text: str) -> tuple[float, float, float, float]:
+    if text.lower() in ("transparent", "none"):
+        return (0.0, 0.0, 0.0, 0.0)
+    h = text.lstrip("#")
+    if len(h) not in (6, 8) or any(c not in "0123456789abcdefABCDEF" for c in h):
+        raise CommandError(f"--background must be #RRGGBB, #RRGGBBAA or transparent: {text!r}")
+    vals = [int(h[i : i + 2], 16) / 255.0 for i in range(0, len(h), 2)]
+    return tuple(vals + [1.0] * (4 - len(vals)))  # type: ignore[return-value]
+
+
+def _content():
+    try:
+        import content
+    except ImportError as exc:
+        raise CommandError(f"the characters package (content/) is not available: {exc}") from None
+    return content
+
+
+def load_character(name: str):
+    """A shipped character by id, or a character package folder."""
+    content = _content()
+    loader = getattr(content, "load_character", None)
+    if loader is None:
+        raise CommandError("content/ has no load_character yet (characters are not built)")
+    try:
+        return loader(name)
+    except (KeyError, FileNotFoundError, LookupError) as exc:
+        known = ", ".join(character_ids()) or "none"
+        raise CommandError(f"no character {name!r} ({exc}); shipped characters: {known}") from None
+
+
+def character_ids() -> list[str]:
+    content = _content()
+    lister = getattr(content, "list_characters", None)
+    if lister is None:
+        return []
+    ids = []
+    for item in lister():
+        ids.append(item if isinstance(item, str) else getattr(item, "id", str(item)))
+    return ids
+
+
+def preset_names() -> list[str]:
+    content = _content()
+    for attr in ("list_presets", "preset_names"):
+        fn = getattr(content, attr, None)
+        if fn is not None:
+            return list(fn())
+    names = getattr(content, "PRESETS", None)
+    return list(names) if names else []
+
+
+def load_pose(spec: str):
+    """A pose file (an existing path or a name ending in .json) or a preset name."""
+    from engine.pose import Pose
+    from engine.pose import load_pose as load_pose_file
+
+    if spec.endswith(".json") or os.path.sep in spec or Path(spec).is_file():
+        if not Path(spec).is_file():
+            raise CommandError(f"pose file not found: {spec}")
+        return load_pose_file(spec)
+    content = _content()
+    loader = getattr(content, "load_preset", None)
+    if loader is None:
+        if spec == "neutral":
+            return Pose(name="neutral")
+        raise CommandError("content/ has no load_preset yet (presets are not built)")
+    try:
+        return loader(spec)
+    except (KeyError, FileNotFoundError, LookupError) as exc:
+        known = ", ".join(preset_names()) or "none"
+        raise CommandError(f"no preset {spec!r} ({exc}); presets: {known}") from None
+
+
+def _renderer(character, size, samples):
+    from engine.render import GLUnavailable, Renderer, create_offscreen_context
+
+    try:
+        ctx = create_offscreen_context()
+    except GLUnavailable as exc:
+        raise CommandError(str(exc)) from None
+    return Renderer(ctx, character, size=size, samples=samples, supersample=2)
+
+
+def _camera(renderer, view: str, size):
+    from engine.camera import front, three_quarter
+
+    make = three_quarter if view == "three-quarter" else front
+    return make(renderer.bounds, *size)
+
+
+def _solve(character, pose):
+    from engine.solve import solve
+
+    return solve(character.rig, pose)
+
+
+def _save_png(img, out: str) -> None:
+    from PIL import Image
+
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(img, "RGBA").save(path)
+
+
+# --- commands ----------------------------------------------------------------------------
+def cmd_render(args: argparse.Namespace) -> int:
+    size = parse_size(args.size)
+    bg = parse_color(args.background)
+    character = load_character(args.character)
+    pose = load_pose(args.pose)
+    if args.highlight is not None and args.highlight not in character.rig.region_index:
+        regions = ", ".join(r.name for r in character.rig.regions)
+        raise CommandError(f"no region {args.highlight!r}; regions: {regions}")
+    joints = _solve(character, pose)
+    r = _renderer(character, size, args.samples)
+    img = r.render(joints, _camera(r, args.view, size), highlight=args.highlight, background=bg)
+    _save_png(img, args.out)
+    print(f"wrote {args.out} ({size[0]}x{size[1]}, {character.id}, {args.pose}, {args.view})")
+    return 0
+
+
+def _label_font(size: int):
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # pillow < 10.1
+        return ImageFont.load_default()
+
+
+def sheet(tiles, rows: int, cols: int, tile, row_labels=(), col_labels=(), bg=(1, 1, 1, 1)):
+    """Lay out (h, w, 4) uint8 tiles row-major on one RGBA image with labels."""
+    import numpy as np
+    from PIL import Image, ImageDraw
+
+    w, h = tile
+    left = 140 if row_labels else 0
+    top = 36 if col_labels else 0
+    colour = tuple(int(round(c * 255)) for c in bg)
+    img = Image.new("RGBA", (left + cols * w, top + rows * h), colour)
+    draw = ImageDraw.Draw(img)
+    font = _label_font(20)
+    for i, t in enumerate(tiles):
+        r, c = divmod(i, cols)
+        img.alpha_composite(Image.fromarray(np.asarray(t), "RGBA"), (left + c * w, top + r * h))
+    ink = (60, 50, 70, 255)
+    for c, label in enumerate(col_labels):
+        x = left + c * w + w / 2
+        draw.text((x, top / 2), label, fill=ink, font=font, anchor="mm")
+    for r, label in enumerate(row_labels):
+        draw.text((left - 12, top + r * h + h / 2), label, fill=ink, font=font, anchor="rm")
+    return np.asarray(img)
+
+
+def cmd_retarget(args: argparse.Namespace) -> int:
+    size = parse_size(args.size)
+    bg = parse_color(args.background)
+    ids = [c for c in args.characters.split(",") if c] or character_ids()
+    if not ids:
+        raise CommandError("no characters to show: pass --characters a,b,…")
+    pose = load_pose(args.pose)
+    characters = [load_character(c) for c in ids]
+    r = _renderer(characters[0], size, args.samples)
+    tiles = []
+    for character in characters:
+        r.set_character(character)
+        joints = _solve(character, pose)
+        tiles.append(r.render(joints, _camera(r, args.view, size), background=bg))
+    labels = [getattr(c, "name", c.id) or c.id for c in characters]
+    _save_png(sheet(tiles, 1, len(tiles), size, col_labels=labels, bg=bg), args.out)
+    print(f"wrote {args.out}: {args.pose} on {', '.join(ids)}")
+    return 0
+
+
+def cmd_contact_sheet(args: argparse.Namespace) -> int:
+    size = parse_size(args.size)
+    bg = parse_color(args.background)
+    ids = [c for c in args.characters.split(",") if c] or character_ids()
+    presets = [p for p in args.presets.split(",") if p] or preset_names()
+    if not ids or not presets:
+        raise CommandError("no characters or presets found in content/")
+    poses = [load_pose(p) for p in presets]
+    characters = [load_character(c) for c in ids]
+    r = _renderer(characters[0], size, args.samples)
+    tiles = []
+    for character in characters:
+        r.set_character(character)
+        cam = _camera(r, args.view, size)
+        for pose in poses:
+            tiles.append(r.render(_solve(character, pose), cam, background=bg))
+    names = [getattr(c, "name", c.id) or c.id for c in characters]
+    img = sheet(tiles, len(characters), len(poses), size, names, presets, bg)
+    _save_png(img, args.out)
+    print(f"wrote {args.out}: {len(ids)} characters x {len(presets)} presets")
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from engine.timeline import load_timeline
+
+    size = parse_size(args.size)
+    bg = parse_color(args.background)
+    if not 1 <= args.fps <= 60:
+        raise CommandError(f"--fps must be between 1 and 60, got {args.fps}")
+    out = Path(args.out)
+    kind = out.suffix.lower()
+    if kind not in (".gif", ".mp4"):
+        raise CommandError(f"--out must end in .gif or .mp4, got {args.out!r}")
+    if not Path(args.timeline).is_file():
+        raise CommandError(f"timeline file not found: {args.timeline}")
+    timeline = load_timeline(args.timeline)
+    if not timeline.keys:
+        raise CommandError(f"{args.timeline}: the timeline has no keyframes")
+    character = load_character(args.character)
+    r = _renderer(character, size, args.samples)
+    cam = _camera(r, args.view, size)
+    count = max(1, int(round(timeline.duration * args.fps)) + 1)
+    opaque = bg if bg[3] > 0 else (1.0, 1.0, 1.0, 1.0)  # video frames have no alpha
+    frames = []
+    for i in range(count):
+        pose = timeline.sample(i / args.fps, character.rig)
+        img = r.render(_solve(character, pose), cam, background=opaque)
+        frames.append(np.ascontiguousarray(img[..., :3]))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if kind == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f, "RGB") for f in frames]
+        images[0].save(
+            out,
+            save_all=True,
+            append_images=images[1:],
+            duration=int(round(1000 / args.fps)),
+            loop=0,
+            optimize=False,
+        )
+    else:
+        try:
+            import imageio.v2 as imageio
+        except ImportError as exc:
+            raise CommandError(f"MP4 needs imageio and imageio-ffmpeg ({exc})") from None
+        even = [f[: f.shape[0] // 2 * 2, : f.shape[1] // 2 * 2] for f in frames]
+        try:
+            with imageio.get_writer(
+                out, fps=args.fps, codec="libx264", macro_block_size=2, pixelformat="yuv420p"
+            ) as writer:
+                for f in even:
+                    writer.append_data(f)
+        except (RuntimeError, OSError) as exc:
+            raise CommandError(f"could not write {out} with ffmpeg: {exc}") from None
+    print(f"wrote {out}: {count} frames at {args.fps} fps ({timeline.duration:.2f} s)")
+    return 0

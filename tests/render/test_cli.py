@@ -1,0 +1,198 @@
+"""`buildaface render | retarget | animate | contact-sheet` end to end (real renderer, real
+files in tmp_path). Until content/ ships characters, the synthetic face stands in."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from game.cli import main
+from tests.render.conftest import shifted_pose
+
+
+@pytest.fixture()
+def fake_content(monkeypatch, face):
+    """content.load_character / load_preset / lists, answered with the synthetic face."""
+    import game.cli.render as cli
+
+    presets = {
+        "neutral": shifted_pose(face.rig, "mouth_lower", 0.0).named("neutral"),
+        "surprise": shifted_pose(face.rig, "mouth_lower", 0.6).named("surprise"),
+    }
+
+    def load_character(name):
+        if name != "testface":
+            raise KeyError(name)
+        return face
+
+    monkeypatch.setattr(cli, "load_character", lambda n: _wrap(cli, load_character, n))
+    monkeypatch.setattr(cli, "character_ids", lambda: ["testface"])
+    monkeypatch.setattr(cli, "preset_names", lambda: list(presets))
+    return presets
+
+
+def _wrap(cli, fn, name):
+    try:
+        return fn(name)
+    except KeyError:
+        raise cli.CommandError(f"no character {name!r}") from None
+
+
+def _png(path):
+    return np.asarray(Image.open(path).convert("RGBA"))
+
+
+def test_render_a_pose_file(tmp_path, fake_content, capsys):
+    from engine.pose import save_pose
+
+    pose_file = tmp_path / "open.json"
+    save_pose(pose_file, fake_content["surprise"])
+    out = tmp_path / "face.png"
+    rc = main(
+        [
+            "render",
+            "--character",
+            "testface",
+            "--pose",
+            str(pose_file),
+            "--size",
+            "160x120",
+            "--view",
+            "three-quarter",
+            "--highlight",
+            "brow_L",
+            "--out",
+            str(out),
+        ]
+    )
+    assert rc == 0, capsys.readouterr().err
+    img = _png(out)
+    assert img.shape == (120, 160, 4)
+    bg = np.array([0xE6, 0xF0, 0xFA])
+    assert (np.abs(img[..., :3].astype(int) - bg).max(axis=2) > 10).mean() > 0.1
+
+
+def test_render_bad_inputs_are_friendly(tmp_path, fake_content, capsys):
+    out = str(tmp_path / "x.png")
+    assert main(["render", "--character", "nobody", "--out", out]) == 2
+    assert "no character 'nobody'" in capsys.readouterr().err
+    assert main(["render", "--character", "testface", "--size", "big", "--out", out]) == 2
+    assert "--size" in capsys.readouterr().err
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"schema": "buildaface.pose/1", "curves": 3}))
+    assert main(["render", "--character", "testface", "--pose", str(bad), "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert "bad.json" in err and "curves" in err and "Traceback" not in err
+    assert main(["render", "--character", "testface", "--highlight", "ear", "--out", out]) == 2
+    assert "no region 'ear'" in capsys.readouterr().err
+
+
+def test_render_without_gl_names_the_packages(tmp_path, fake_content, monkeypatch, capsys):
+    import moderngl
+
+    def broken(*a, **k):
+        raise Exception("libEGL.so.1: cannot open shared object file")
+
+    monkeypatch.setattr(moderngl, "create_standalone_context", broken)
+    rc = main(["render", "--character", "testface", "--out", str(tmp_path / "x.png")])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "libegl1" in err and "libgl1-mesa-dri" in err and "Traceback" not in err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_retarget_and_contact_sheet(tmp_path, fake_content, monkeypatch):
+    import game.cli.render as cli
+
+    monkeypatch.setattr(cli, "load_pose", lambda spec: fake_content[spec])
+    out = tmp_path / "sheet.png"
+    rc = main(
+        [
+            "retarget",
+            "--pose",
+            "surprise",
+            "--characters",
+            "testface,testface",
+            "--size",
+            "96x96",
+            "--out",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    img = _png(out)
+    assert img.shape[1] == 2 * 96 and img.shape[0] == 96 + 36
+    # both tiles show the same face (same character twice)
+    top = 36
+    assert np.array_equal(img[top:, :96], img[top:, 96:])
+    out = tmp_path / "contact.png"
+    assert main(["contact-sheet", "--size", "64x64", "--out", str(out)]) == 0
+    img = _png(out)
+    assert img.shape == (36 + 64, 140 + 2 * 64, 4)
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_animate_a_timeline(tmp_path, fake_content, suffix):
+    from engine.timeline import Timeline, save_timeline
+
+    timeline = Timeline.from_durations(
+        [fake_content["neutral"], fake_content["surprise"]], [0.4, 0.0]
+    )
+    tl = tmp_path / "t.json"
+    save_timeline(tl, timeline)
+    out = tmp_path / f"anim{suffix}"
+    rc = main(
+        [
+            "animate",
+            "--timeline",
+            str(tl),
+            "--character",
+            "testface",
+            "--fps",
+            "10",
+            "--size",
+            "96x96",
+            "--samples",
+            "0",
+            "--out",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    if suffix == ".gif":
+        gif = Image.open(out)
+        assert gif.n_frames == 5
+        gif.seek(0)
+        first = np.asarray(gif.convert("RGB")).astype(int)
+        gif.seek(4)
+        last = np.asarray(gif.convert("RGB")).astype(int)
+        assert (np.abs(first - last).max(axis=2) > 30).sum() > 20  # the mouth opened
+    else:
+        import imageio_ffmpeg
+
+        reader = imageio_ffmpeg.read_frames(str(out))
+        meta = next(reader)
+        frames = list(reader)
+        assert meta["size"] == (96, 96) and meta["fps"] == 10
+        assert len(frames) == 5
+
+
+def test_animate_bad_output_name(tmp_path, fake_content, capsys):
+    assert (
+        main(
+            [
+                "animate",
+                "--timeline",
+                "t.json",
+                "--character",
+                "testface",
+                "--out",
+                str(tmp_path / "a.avi"),
+            ]
+        )
+        == 2
+    )
+    assert ".gif or .mp4" in capsys.readouterr().err
