@@ -13,7 +13,7 @@ import numpy as np
 
 from analysis.features import Neutral, range_from_samples, raw_features
 from analysis.layouts import points_array
-from engine.character import Character
+from engine.character import SEMANTIC_POINTS, Character
 from engine.pose import Pose
 from engine.solve import solve
 
@@ -39,6 +39,14 @@ class AvatarFeatures:
 
     def __init__(self, character: Character, presets: Mapping[str, Pose] | None = None):
         self.character = character
+        # skin only the vertices the semantic anchors sit on (tens, not the whole mesh)
+        anchors = character.semantic
+        rows, inverse = np.unique(np.asarray(anchors.vertices).ravel(), return_inverse=True)
+        self._rows = rows
+        self._inverse = inverse.reshape(np.asarray(anchors.vertices).shape)
+        self._rest = np.asarray(character.mesh.vertices, dtype=np.float64)[rows]
+        self._weights = character.rig.skin.matrix[rows]
+        self._order = [anchors.names.index(n) for n in SEMANTIC_POINTS]
         self.neutral_raw = raw_features(front_points(character.semantic_points(None)), y_down=False)
         self._cache: dict[int, np.ndarray] = {}
         samples = [self.raw_pose(p) for p in (presets or {}).values()]
@@ -46,9 +54,18 @@ class AvatarFeatures:
         base = Neutral.prior()
         self.neutral = Neutral(self.neutral_raw, base.scale if scale is None else scale, "avatar")
 
+    def points(self, joints: np.ndarray) -> np.ndarray:
+        """Posed semantic points (S, 3) in SEMANTIC_POINTS order, model space; the same as
+        ``character.semantic_points(joints)`` at a fraction of the cost."""
+        offsets = np.asarray(joints, dtype=np.float64) - self.character.rig.neutral
+        verts = self._rest + self._weights @ offsets
+        bary = np.asarray(self.character.semantic.barycentric, dtype=np.float64)
+        pos = np.einsum("sk,skc->sc", bary, verts[self._inverse])
+        return pos[self._order]
+
     def raw_joints(self, joints: np.ndarray) -> np.ndarray:
         """Raw features (F,) of the character posed with joints (J, 3)."""
-        return raw_features(front_points(self.character.semantic_points(joints)), y_down=False)
+        return raw_features(self.points(joints)[:, :2], y_down=False)
 
     def raw_pose(self, pose: Pose) -> np.ndarray:
         key = id(pose)

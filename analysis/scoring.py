@@ -54,6 +54,9 @@ WEIGHTS = {
     "mouth_roundness": 0.6,
 }
 AREA_WEIGHTS = {"brows": 1.0, "eyes": 0.8, "mouth": 1.4}
+# the overall score weighs each area by AREA_WEIGHTS x (ACTIVE_BASE + how far the target moves
+# that area, in ranges, at most 1): the areas the target expression moves count more
+ACTIVE_BASE = 0.35
 HALF_SCORE_RMS = 0.45  # a weighted RMS difference of this many ranges scores 50
 HINT_THRESHOLD = 0.2  # differences below this (in ranges) need no hint
 
@@ -172,10 +175,15 @@ def pair_sides(face: np.ndarray, mirrored: bool) -> np.ndarray:
     return np.asarray(face)[list(MIRROR)] if mirrored else np.asarray(face)
 
 
-def area_score(diff: np.ndarray, names: tuple[str, ...]) -> float:
+def area_rms(values: np.ndarray, names: tuple[str, ...]) -> float:
+    """Weighted RMS of ``values`` (F,) over one area's features."""
     idx = [FEATURE_INDEX[n] for n in names]
     w = np.array([WEIGHTS[n] for n in names])
-    rms = float(np.sqrt(np.sum(w * diff[idx] ** 2) / np.sum(w)))
+    return float(np.sqrt(np.sum(w * np.asarray(values)[idx] ** 2) / np.sum(w)))
+
+
+def area_score(diff: np.ndarray, names: tuple[str, ...]) -> float:
+    rms = area_rms(diff, names)
     return float(100.0 * np.exp(-np.log(2.0) * (rms / HALF_SCORE_RMS) ** 2))
 
 
@@ -187,8 +195,9 @@ def compare(face: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Sco
     target = np.asarray(target, dtype=np.float64)
     diff = target - pair_sides(face, mirrored)  # in the target's side convention
     areas = {name: area_score(diff, names) for name, names in AREAS.items()}
-    total = sum(AREA_WEIGHTS.values())
-    overall = sum(AREA_WEIGHTS[a] * s for a, s in areas.items()) / total
+    weights = {a: AREA_WEIGHTS[a] * (ACTIVE_BASE + min(area_rms(target, n), 1.0))
+               for a, n in AREAS.items()}  # fmt: skip
+    overall = sum(weights[a] * s for a, s in areas.items()) / sum(weights.values())
     if np.all(diff == 0):
         overall = 100.0
     # back to the face's own sides for the hint (MIRROR is its own inverse)
