@@ -15,11 +15,13 @@ from analysis.frames import (
     StillSource,
     VideoSource,
     WebcamSource,
+    mirror_frame,
+    mirror_points,
     open_source,
 )
 from analysis.headpose import HeadPose, head_pose
 from analysis.pipeline import Analyzer, FrameResult, Gate, GateLimits, analyze_image
-from analysis.scoring import Hint, Score, compare
+from analysis.scoring import Hint, HoldTimer, Score, compare
 
 __all__ = [
     "FEATURES",
@@ -38,6 +40,7 @@ __all__ = [
     "GateLimits",
     "HeadPose",
     "Hint",
+    "HoldTimer",
     "Neutral",
     "Score",
     "SourceState",
@@ -48,6 +51,8 @@ __all__ = [
     "analyze_image",
     "compare",
     "head_pose",
+    "mirror_frame",
+    "mirror_points",
     "open_source",
     "raw_features",
 ]

@@ -385,3 +385,16 @@ def frames_of(source: _Base, limit: int | None = None) -> Sequence[np.ndarray]:
         if limit is not None and len(out) >= limit:
             break
     return out
+
+
+def mirror_frame(frame: np.ndarray) -> np.ndarray:
+    """The frame as a mirror shows it (left-right flipped), for a preview."""
+    return cv2.flip(frame, 1)
+
+
+def mirror_points(points: np.ndarray, width: int) -> np.ndarray:
+    """Image points (N, 2) of a frame ``width`` pixels wide, placed on its mirrored preview.
+    Pixel centres map onto pixel centres: x -> width - 1 - x."""
+    p = np.array(points, dtype=np.float64)
+    p[..., 0] = (width - 1) - p[..., 0]
+    return p

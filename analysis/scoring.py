@@ -208,3 +208,34 @@ def compare(face: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Sco
         hint=_hint(diff_face),
         differences={f: float(d) for f, d in zip(FEATURES, diff_face, strict=True)},
     )
+
+
+class HoldTimer:
+    """ "Hold a good match for a second": ``update(overall_or_None, t)`` returns True once the
+    score has stayed at or above ``threshold`` for ``hold_s`` seconds of passed-in time.
+    A frame without a score (no face, head turned) pauses nothing: it breaks the hold."""
+
+    def __init__(self, threshold: float = 75.0, hold_s: float = 1.0):
+        self.threshold = threshold
+        self.hold_s = hold_s
+        self.reset()
+
+    def reset(self) -> None:
+        self._since: float | None = None
+        self._last_t: float | None = None
+
+    def update(self, overall: float | None, t: float) -> bool:
+        self._last_t = t
+        if overall is None or overall < self.threshold:
+            self._since = None
+            return False
+        if self._since is None:
+            self._since = t
+        return t - self._since >= self.hold_s
+
+    @property
+    def progress(self) -> float:
+        """0..1: how much of the hold is done (for a filling gauge)."""
+        if self._since is None or self._last_t is None:
+            return 0.0
+        return float(min((self._last_t - self._since) / self.hold_s, 1.0))

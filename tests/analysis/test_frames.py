@@ -222,3 +222,13 @@ def test_open_source_dispatches_on_the_spec(tmp_path):
         assert isinstance(cam, WebcamSource) and cam.device == 5
     finally:
         cam.close()
+
+
+def test_mirroring_a_preview_moves_points_with_the_pixels():
+    from analysis.frames import mirror_frame, mirror_points
+
+    f = np.zeros((4, 10, 3), np.uint8)
+    f[2, 1] = 255
+    m = mirror_frame(f)
+    ys, xs = np.nonzero(m[..., 0])
+    np.testing.assert_allclose(mirror_points(np.array([[1.0, 2.0]]), 10), [[xs[0], ys[0]]])

@@ -94,3 +94,17 @@ def test_small_differences_get_no_hint():
 def test_score_as_dict_is_json_ready():
     d = compare(rel(), rel(mouth_open=0.4)).as_dict()
     assert set(d) == {"overall", "areas", "hint"} and d["hint"]["key"] == "mouth_open.more"
+
+
+def test_hold_timer_celebrates_a_match_held_for_a_second():
+    from analysis.scoring import HoldTimer
+
+    hold = HoldTimer(threshold=75, hold_s=1.0)
+    assert not hold.update(80, 0.0)
+    assert not hold.update(90, 0.5) and hold.progress == 0.5
+    assert hold.update(76, 1.0) and hold.progress == 1.0
+    assert not hold.update(None, 1.1) and hold.progress == 0.0  # face lost: start again
+    assert not hold.update(80, 1.2)
+    assert not hold.update(60, 1.9)
+    assert not hold.update(80, 2.0) and not hold.update(80, 2.9)
+    assert hold.update(80, 3.0)
