@@ -577,7 +577,14 @@ class Renderer:
         self._toon_pass(target, cam, highlight, flip=False, background=clear)
         fbo.use()
         fbo.viewport = (x, y, w, h)
-        self._ink_pass(target, origin=(x, y), blend=background is None)
+        box = self._screen_box(cam, (w, h), flip=False)
+        if background is not None and box != (0, 0, w, h):
+            fbo.clear(*bg, viewport=(x, y, w, h))
+        if box is not None:
+            bx, by, bw, bh = box
+            self._ink_pass(
+                target, origin=(x, y), blend=background is None, scissor=(x + bx, y + by, bw, bh)
+            )
 
     def render(
         self,
