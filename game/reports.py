@@ -63,7 +63,7 @@ def emotion_label(emotion: str) -> str:
 
 
 def mode_label(mode: str) -> str:
-    labels = {"build": _("Build a face"), "mimic": _("Mimic the picture"), "mirror": _("Mirror")}
+    labels = {"build": _("Build a face"), "mimic": _("Mimic"), "mirror": _("Mirror")}
     return labels.get(mode, mode)
 
 
@@ -219,15 +219,19 @@ def _empty(ax, text: str) -> None:
     ax.set_yticks([])
 
 
-def render_figure(progress: Progress, size_px: tuple[int, int] = (1200, 800), dpi: int = 100):
-    """The report as a matplotlib Figure (2x2 charts) of ``size_px`` (width, height) pixels."""
+def render_figure(
+    progress: Progress, size_px: tuple[int, int] = (1200, 800), dpi: int = 100, title: bool = True
+):
+    """The report as a matplotlib Figure (2x2 charts) of ``size_px`` (width, height) pixels.
+    ``title``: the child's name on top (off where the game shows it already)."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi, facecolor="white")
     axes = fig.subplots(2, 2)
     labels = _session_labels(progress)
     none = _("No attempts yet")
-    fig.suptitle(_("Progress of {name}").format(name=progress.child), fontsize=14)
+    if title:
+        fig.suptitle(_("Progress of {name}").format(name=progress.child), fontsize=14)
 
     ax = axes[0][0]
     ax.set_title(_("Score per emotion"))
@@ -296,7 +300,8 @@ def render_figure(progress: Progress, size_px: tuple[int, int] = (1200, 800), dp
     else:
         _empty(ax, none)
 
-    fig.subplots_adjust(left=0.07, right=0.98, top=0.9, bottom=0.1, hspace=0.45, wspace=0.2)
+    top = 0.9 if title else 0.94
+    fig.subplots_adjust(left=0.07, right=0.98, top=top, bottom=0.1, hspace=0.45, wspace=0.2)
     return fig
 
 
@@ -320,9 +325,9 @@ def to_rgba(fig: Figure) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba()).copy()
 
 
-def render_rgba(progress: Progress, size_px: tuple[int, int]) -> np.ndarray:
+def render_rgba(progress: Progress, size_px: tuple[int, int], title: bool = True) -> np.ndarray:
     """The report as an ``(H, W, 4) uint8`` image of exactly ``size_px`` (width, height)."""
-    img = to_rgba(render_figure(progress, size_px))
+    img = to_rgba(render_figure(progress, size_px, title=title))
     h, w = size_px[1], size_px[0]
     out = np.full((h, w, 4), 255, np.uint8)
     out[: min(h, img.shape[0]), : min(w, img.shape[1])] = img[:h, :w]

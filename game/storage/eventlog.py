@@ -21,6 +21,10 @@ from game.storage.store import Storage
 
 log = logging.getLogger(__name__)
 
+# Scenes where a tap's position would give away what was typed (a name on the on-screen
+# keyboard, a PIN): their taps are stored without coordinates.
+REDACTED_SCENES = frozenset({"pin_pad", "therapist_pin", "therapist_name"})
+
 
 def _driver_errors() -> tuple[type[BaseException], ...]:
     errors: tuple[type[BaseException], ...] = (StorageError, sqlite3.Error, OSError)
@@ -80,6 +84,8 @@ class StorageEventLog:
 
     def record(self, kind: str, **fields: Any) -> None:
         t = fields.pop("t", None)
+        if kind == "tap" and fields.get("scene") in REDACTED_SCENES:
+            fields = {k: v for k, v in fields.items() if k not in ("x", "y")}
         ids = {
             key: fields.pop(key, getattr(self, key))
             for key in ("child_id", "session_id", "attempt_id")

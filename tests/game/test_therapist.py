@@ -1,0 +1,268 @@
+"""The therapist area driven by synthetic pointer events (issue 7): create a child, start a
+session, play (attempts through the session runner), read the report, export, rename,
+archive, change the PIN, delete the child completely."""
+
+from __future__ import annotations
+
+import pygame
+import pytest
+
+from game import i18n, reports
+from game.app import THERAPIST_AREA, App
+from game.eventlog import MemoryEventLog
+from game.input import DOWN, UP, Pointer
+from game.scenes.therapist import StoragePinPadScene, TherapistHomeScene, install
+from game.scenes.therapist_child import ChildProfileScene, DeleteChildScene
+from game.scenes.therapist_name import NameEntryScene, capitalise
+from game.scenes.therapist_report import ReportScene
+from game.scenes.therapist_session import SessionSetupScene
+from game.storage import ChildSettings, open_storage
+from game.storage.eventlog import StorageEventLog
+from tests.game.synthetic import SyntheticProvider
+
+
+class Clock:
+    def __init__(self, t: float = 1_765_000_000.0) -> None:
+        self.t = t
+
+    def __call__(self) -> float:
+        return self.t
+
+
+@pytest.fixture
+def env(tmp_path, monkeypatch):
+    monkeypatch.setenv("BUILDAFACE_DATA_DIR", str(tmp_path / "data"))
+    monkeypatch.delenv("BUILDAFACE_DB_URL", raising=False)
+    clock = Clock()
+    app = App(
+        (1280, 720),
+        data_dir=tmp_path / "data",
+        event_log=MemoryEventLog(),
+        provider=SyntheticProvider(subdivisions=2),
+        wall_clock=clock,
+        gl="none",
+    )
+    storage = open_storage(data_dir=tmp_path / "data")
+    install(app, storage)
+    app.clock = clock
+    yield app
+    THERAPIST_AREA.clear()
+    i18n.set_language("en")
+    app.close()
+    storage.close()
+
+
+def find(group, name):
+    for w in group.widgets:
+        if getattr(w, "name", None) == name:
+            return w
+        if hasattr(w, "widgets"):
+            found = find(w, name)
+            if found is not None:
+                return found
+    return None
+
+
+def tap(app, name):
+    w = find(app.top.ui, name)
+    assert w is not None, f"no button {name!r} on {app.top.name}"
+    x, y = w.rect.center
+    app.dispatch(Pointer(DOWN, "mouse", x, y, app.time, 1, True))
+    app.dispatch(Pointer(UP, "mouse", x, y, app.time, 1, False))
+    app.step(1 / 30)
+
+
+def type_name(app, text):
+    for ch in text:
+        tap(app, "key_space" if ch == " " else f"key_{ch.upper()}")
+    tap(app, "ok")
+
+
+def test_full_therapist_flow(env, tmp_path):
+    app = env
+    db = app.storage
+    assert isinstance(app.event_log, StorageEventLog)  # the interaction log moved into the DB
+    app.open_therapist_area()
+    assert isinstance(app.top, TherapistHomeScene)
+
+    # create a child with the on-screen keyboard
+    tap(app, "new_child")
+    assert isinstance(app.top, NameEntryScene)
+    type_name(app, "ana sofia")
+    assert isinstance(app.top, TherapistHomeScene)
+    [child] = db.children()
+    assert child.display_name == "Ana Sofia"
+
+    # open it, allow photos, start a session with chosen settings
+    tap(app, f"child_{child.id}")
+    assert isinstance(app.top, ChildProfileScene)
+    tap(app, "photos")
+    assert db.child(child.id).settings.photo_consent
+    tap(app, "start_session")
+    setup = app.top
+    assert isinstance(setup, SessionSetupScene)
+    tap(app, "mode_mimic")  # off
+    tap(app, "emotion_afraid")  # on
+    tap(app, "photos_allowed")
+    slider = setup.sliders["difficulty"]
+    x = slider.rect.right - 2  # drag to the top: 95
+    app.dispatch(Pointer(DOWN, "mouse", x, slider.rect.centery, app.time, 1, True))
+    app.dispatch(Pointer(UP, "mouse", x, slider.rect.centery, app.time, 1, False))
+    tap(app, "start")
+    [session] = db.sessions(child.id)
+    cfg = session.config
+    assert cfg.modes == ("build", "mirror") and "afraid" in cfg.emotions
+    assert cfg.difficulty == 95 and cfg.photos_allowed
+    runner = app.state["therapist_session"]
+    assert runner.may_save_photos and app.top.name == "start"
+
+    # play: the game scenes' calls (a build attempt and a mirror attempt)
+    runner.begin_attempt("build", "happy")
+    for kind in ("tap", "curve_created", "curve_modified", "curve_modified", "curve_deleted"):
+        app.event_log.record(kind, region="mouth_upper")
+    app.clock.t += 42.0
+    build = runner.end_attempt(success=True)
+    assert (build.curves_created, build.curves_modified, build.curves_deleted) == (1, 2, 1)
+    assert build.time_to_success is None or build.time_to_success == pytest.approx(42.0)
+    runner.begin_attempt("mirror", "happy")
+    for k, score in enumerate((40.0, 80.0, 96.0, 90.0)):
+        app.clock.t += 1.0
+        matched = runner.score(score, score, score, score)
+        assert matched == (k >= 2)
+    mirror = runner.end_attempt()
+    assert mirror.success and mirror.time_to_success == pytest.approx(3.0)
+    assert len(db.scores(mirror.id)) == 4
+
+    # back to the therapist area: the report shows both attempts; export all three formats
+    app.open_therapist_area()
+    tap(app, f"child_{child.id}")
+    tap(app, "report")
+    report = app.top
+    assert isinstance(report, ReportScene)
+    assert [r.mode for r in report.progress.rows] == ["build", "mirror"]
+    assert report.progress.mirror_success_rate() == [(1, 1.0, 1)]
+    app.step(1 / 30)
+    img = pygame.surfarray.array3d(app.screen)
+    cr = report.chart_rect()
+    chart = img[cr.left : cr.right, cr.top : cr.bottom]
+    assert (chart.max(axis=2).astype(int) - chart.min(axis=2) > 60).sum() > 500  # coloured chart
+    for kind in ("png", "pdf", "csv"):
+        tap(app, f"export_{kind}")
+    assert [p.suffix for p in report.exported] == [".png", ".pdf", ".csv"]
+    assert all(p.parent == tmp_path / "data" / "exports" for p in report.exported)
+    back = reports.read_csv(report.exported[2])
+    assert back.rows == report.progress.rows
+    app.screenshot(tmp_path / "shots" / "report.png")
+    tap(app, "back")
+
+    # rename and archive
+    tap(app, "rename")
+    name_scene = app.top
+    for _ in range(len(name_scene.value)):
+        tap(app, "key_backspace")
+    type_name(app, "bia")
+    assert db.child(child.id).display_name == "Bia"
+    tap(app, "archive")
+    assert db.child(child.id).archived and db.children() == []
+
+    # delete: first says what goes, "keep" keeps it, "delete" removes everything
+    db.save_photo(child.id, _png())
+    tap(app, "delete")
+    confirm = app.top
+    assert isinstance(confirm, DeleteChildScene)
+    text = " ".join(confirm.lines())
+    assert "1 session, 2 attempts" in text and "1 photo" in text and "0 saved poses" in text
+    tap(app, "keep")
+    assert db.child(child.id).display_name == "Bia"
+    tap(app, "delete")
+    tap(app, "confirm_delete")
+    assert isinstance(app.top, TherapistHomeScene)
+    assert db.children(include_archived=True) == []
+    for table in ("sessions", "attempts", "photos", "scores"):
+        assert db.backend.execute(f"SELECT COUNT(*) FROM {table}")[0][0] == 0, table
+    left = db.events()  # what remains is the therapist's own navigation, tied to nobody
+    assert left and all(e.child_id is None and e.session_id is None for e in left)
+    # taps on the name keyboard and the PIN pads are logged without their positions
+    typing = [e for e in left if e.kind == "tap" and e.data.get("scene") == "therapist_name"]
+    assert typing and all("x" not in e.data and "y" not in e.data for e in typing)
+    assert "therapist_session" not in app.state
+
+
+def _png() -> bytes:
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.new("RGB", (8, 8), (200, 100, 50)).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def test_change_pin_then_the_kiosk_pad_needs_it(env):
+    app = env
+    app.open_therapist_area()
+    tap(app, "pin")
+    for attempt in ("4826", "4829"):  # two different PINs: start again
+        for d in attempt:
+            tap(app, f"pin_{d}")
+        tap(app, "pin_ok")
+    assert app.top.first is None and not app.storage.has_pin()
+    for _ in range(2):
+        for d in "4826":
+            tap(app, f"pin_{d}")
+        tap(app, "pin_ok")
+    assert app.storage.check_pin("4826") and app.top.done
+    stored = app.storage.get_setting("pin_hash")
+    assert "4826" not in stored
+    # the kiosk's PIN pad now checks the stored PIN
+    app.reset(TherapistHomeScene(app))
+    app.open_pin_pad()
+    assert isinstance(app.top, StoragePinPadScene)
+    for d in "1234":  # the old default no longer opens it
+        tap(app, f"pin_{d}")
+    tap(app, "pin_ok")
+    assert isinstance(app.top, StoragePinPadScene)
+    for d in "4826":
+        tap(app, f"pin_{d}")
+    tap(app, "pin_ok")
+    assert isinstance(app.top, TherapistHomeScene)
+
+
+def test_therapist_area_in_portuguese(env, tmp_path):
+    app = env
+    app.open_therapist_area()
+    tap(app, "language")
+    assert app.settings.language == "pt" and i18n.language() == "pt"
+    assert app.top.heading() == "Área do terapeuta"
+    c = app.storage.create_child("Rui", settings=ChildSettings(photo_consent=False))
+    app.top.build()
+    tap(app, f"child_{c.id}")
+    assert find(app.top.ui, "start_session").label == "Iniciar sessão"
+    tap(app, "start_session")
+    assert not find(app.top.ui, "photos_allowed").enabled  # no consent in the profile
+    app.screenshot(tmp_path / "session_pt.png")
+
+
+def test_capitalise():
+    assert capitalise("ana  sofia-maria d'ávila") == "Ana  Sofia-Maria D'Ávila"
+
+
+def test_a_database_that_cannot_open_keeps_the_game_running(tmp_path, monkeypatch):
+    monkeypatch.setenv("BUILDAFACE_DB_URL", "postgresql://nobody@127.0.0.1:1/none")
+    app = App(
+        (1024, 768),
+        data_dir=tmp_path,
+        event_log=MemoryEventLog(),
+        provider=SyntheticProvider(subdivisions=2),
+        gl="none",
+    )
+    try:
+        assert install(app) is None
+        assert isinstance(app.event_log, MemoryEventLog)
+        scene = app.open_therapist_area()
+        assert isinstance(scene, TherapistHomeScene) and "cannot reach" in app.storage_error
+        app.step(1 / 30)  # draws the explanation, no traceback
+        assert find(scene.ui, "new_child") is None
+    finally:
+        THERAPIST_AREA.clear()
+        app.close()
