@@ -254,27 +254,29 @@ class FaceTracker:
         if grey is None:
             grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
         detected = False
+        full_done = False
         box = None
         if self.tracking:
             self._since_detect += 1
+            box = self._predicted_box(self._flow(grey))
+            found, checked = None, False
             if self._since_detect >= self.redetect_every:
-                box = self._full_detect(grey)
-                detected = box is not None
                 self._since_detect = 0
-                if box is None:
-                    self._drop("the periodic detection found no face")
-            else:
-                box = self._predicted_box(self._flow(grey))
-                if self._since_detect % self.verify_every == 0:
-                    found = self._verify(grey, box)
-                    if found is not None:
-                        box, self._misses = found, 0
-                    else:
-                        self._misses += 1
-                        if self._misses >= self.max_misses:
-                            self._drop("the face left the tracking window")
-                            box = None
+                found, checked, full_done = self._full_detect(grey), True, True
+                detected = found is not None
+            elif self._since_detect % self.verify_every == 0:
+                found, checked = self._verify(grey, box), True
+            if found is not None:
+                box, self._misses = found, 0
+            elif checked:
+                self._misses += 1
+                if self._misses >= self.max_misses:
+                    self._drop("the detector no longer finds the face there")
+                    box = None
         if box is None:
+            if full_done:
+                self._prev_grey = None
+                return None
             box = self._full_detect(grey)
             self._since_detect = 0
             if box is None:
