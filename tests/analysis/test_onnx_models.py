@@ -281,3 +281,26 @@ def test_refused_models_leave_the_default_dlib_path_working(
     assert len(messages) == 1 and "broken.onnx" in messages[0] and "built-in" in messages[0]
     result = analyze_image(astronaut_bgr, tracker, classifier=classifier)
     assert result.gate is Gate.OK and result.face.layout == "ibug68"
+
+
+@pytest.mark.parametrize(
+    ("space", "encode"),
+    [("crop_pixels", lambda u: u * 64.0), ("crop_signed", lambda u: 2.0 * u - 1.0),
+     ("crop_unit", lambda u: u)],
+)  # fmt: skip
+def test_nhwc_bgr_model_and_every_point_space(tmp_path, space, encode):
+    template = wflw_template()[:68]  # reuse as a 68-point layout: only the mapping matters
+    path = mean_linear_model(tmp_path / "m68.onnx", "img", [1, 64, 64, 3], "pts",
+                             np.zeros(136), encode(template).reshape(-1))  # fmt: skip
+    sidecar = {
+        "schema": "buildaface.onnx-model/1",
+        "role": "landmarks",
+        "input": {"layout": "NHWC", "colour": "bgr", "size": [64, 64], "scale": 1, "crop": 1.5},
+        "output": {"kind": "points", "space": space, "layout": "ibug68"},
+    }
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    model = load_model(path)
+    box = np.array([40.0, 30.0, 120.0, 110.0])  # 80 px: the crop is 120 px around its centre
+    frame = np.zeros((200, 200, 3), np.uint8)
+    lm = model.landmarks(frame, frame[..., 0], box)
+    np.testing.assert_allclose(lm, np.array([20.0, 10.0]) + template * 120.0, atol=1e-3)
