@@ -155,6 +155,9 @@ class DeleteChildScene(Overlay):
         storage = app.storage
         self.child = storage.child(child_id)
         self.footprint = storage.child_footprint(child_id)
+        from game.scenes.therapist_report import exported_files
+
+        self.exports = len(exported_files(app, child_id))
         super().__init__(app)
 
     def lines(self) -> list[str]:
@@ -176,6 +179,9 @@ class DeleteChildScene(Overlay):
                     ngettext("{n} saved pose", "{n} saved poses", f.poses).format(n=f.poses),
                     ngettext("{n} animation", "{n} animations", f.timelines).format(n=f.timelines),
                     ngettext("{n} photo", "{n} photos", f.photos).format(n=f.photos),
+                    ngettext("{n} exported file", "{n} exported files", self.exports).format(
+                        n=self.exports
+                    ),
                 )
             ),
             _("This cannot be undone."),
@@ -206,7 +212,10 @@ class DeleteChildScene(Overlay):
         )
 
     def confirm(self) -> None:
+        from game.scenes.therapist_report import delete_exports
+
         self.app.storage.delete_child(self.child_id)
+        delete_exports(self.app, self.child_id)
         runner = self.app.state.get("therapist_session")
         if runner is not None and runner.child.id == self.child_id:
             runner.ended = True

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import logging
 import re
+import shutil
 import time
+from pathlib import Path
 
 import pygame
 
@@ -21,6 +23,22 @@ def export_stem(name: str, t: float) -> str:
     """A file name for ``name`` (letters, digits, dashes) plus the UTC date and time."""
     safe = re.sub(r"[^\w-]+", "-", name, flags=re.UNICODE).strip("-") or "child"
     return f"{safe}-{time.strftime('%Y%m%d-%H%M%S', time.gmtime(t))}"
+
+
+def export_dir(app, child_id: int) -> Path:
+    """Where a child's exports go: one folder per child, so deleting the child removes them."""
+    return Path(app.data_dir) / "exports" / f"child-{child_id}"
+
+
+def exported_files(app, child_id: int) -> list[Path]:
+    folder = export_dir(app, child_id)
+    return sorted(p for p in folder.rglob("*") if p.is_file()) if folder.exists() else []
+
+
+def delete_exports(app, child_id: int) -> int:
+    files = exported_files(app, child_id)
+    shutil.rmtree(export_dir(app, child_id), ignore_errors=True)
+    return len(files)
 
 
 class ReportScene(TherapistScene):
@@ -61,7 +79,7 @@ class ReportScene(TherapistScene):
         return pygame.image.frombuffer(rgba.tobytes(), (r.w, r.h), "RGBA").copy()
 
     def export(self, kind: str) -> None:
-        folder = self.app.data_dir / "exports"
+        folder = export_dir(self.app, self.child_id)
         stem = export_stem(self.progress.child, self.app.wall_clock())
         try:
             if kind == "png":

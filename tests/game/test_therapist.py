@@ -149,7 +149,9 @@ def test_full_therapist_flow(env, tmp_path):
     for kind in ("png", "pdf", "csv"):
         tap(app, f"export_{kind}")
     assert [p.suffix for p in report.exported] == [".png", ".pdf", ".csv"]
-    assert all(p.parent == tmp_path / "data" / "exports" for p in report.exported)
+    assert all(
+        p.parent == tmp_path / "data" / "exports" / f"child-{child.id}" for p in report.exported
+    )
     back = reports.read_csv(report.exported[2])
     assert back.rows == report.progress.rows
     app.screenshot(tmp_path / "shots" / "report.png")
@@ -171,7 +173,8 @@ def test_full_therapist_flow(env, tmp_path):
     confirm = app.top
     assert isinstance(confirm, DeleteChildScene)
     text = " ".join(confirm.lines())
-    assert "1 session, 2 attempts" in text and "1 photo" in text and "0 saved poses" in text
+    assert "1 session, 2 attempts" in text and "1 photo," in text and "0 saved poses" in text
+    assert "4 exported files" in text  # PNG, PDF, CSV and the scores CSV
     tap(app, "keep")
     assert db.child(child.id).display_name == "Bia"
     tap(app, "delete")
@@ -186,6 +189,7 @@ def test_full_therapist_flow(env, tmp_path):
     typing = [e for e in left if e.kind == "tap" and e.data.get("scene") == "therapist_name"]
     assert typing and all("x" not in e.data and "y" not in e.data for e in typing)
     assert "therapist_session" not in app.state
+    assert not (tmp_path / "data" / "exports" / f"child-{child.id}").exists()
 
 
 def _png() -> bytes:
