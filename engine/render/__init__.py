@@ -12,13 +12,15 @@ from engine.render.context import (
     create_offscreen_context,
     is_software,
 )
-from engine.render.renderer import Pick, Renderer
+from engine.render.renderer import VIEWS, Pick, Renderer, portrait_camera
 
 __all__ = [
     "DEBIAN_PACKAGES",
     "GLUnavailable",
     "Pick",
     "Renderer",
+    "VIEWS",
     "create_offscreen_context",
     "is_software",
+    "portrait_camera",
 ]

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.camera import Camera, front
+from engine.camera import Camera, framing, front, orbit
 from engine.character import PART_ID, PARTS, Character
 from engine.render import shaders
 from engine.render.context import GLUnavailable, import_moderngl, is_software
@@ -98,6 +98,23 @@ class Pick:
     joint: int
     region: str
     part: str = "skin"
+
+
+VIEWS = {"front": (0.0, 0.0), "three-quarter": (35.0, 8.0), "side": (80.0, 4.0)}
+
+
+def portrait_camera(
+    bounds, view: str = "front", width: int = 512, height: int = 512, zoom: float = 1.0
+) -> Camera:
+    """A camera for stills: ``view`` (front, three-quarter, side) framed like
+    engine.camera.front (``zoom`` 1) or closer (``zoom`` > 1 fills more of the picture)."""
+    if view not in VIEWS:
+        raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
+    if zoom <= 0:
+        raise ValueError(f"zoom must be positive, got {zoom}")
+    target, distance = framing(bounds)
+    yaw, pitch = VIEWS[view]
+    return orbit(target, distance / zoom, yaw, pitch, width, height)
 
 
 def _normalize(v) -> tuple[float, float, float]:
@@ -764,4 +781,4 @@ def _ray_plane(origin, direction, corners) -> np.ndarray:
     return origin + direction * t
 
 
-__all__ = ["DEFAULT_COLORS", "INK_GROUP", "PART_ID", "Pick", "Renderer"]
+__all__ = ["DEFAULT_COLORS", "INK_GROUP", "PART_ID", "VIEWS", "Pick", "Renderer", "portrait_camera"]

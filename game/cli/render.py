@@ -15,7 +15,7 @@ from pathlib import Path
 
 from game.cli import CommandError
 
-VIEWS = ("front", "three-quarter")
+VIEWS = ("front", "three-quarter", "side")
 DEFAULT_BACKGROUND = "#e6f0fa"
 
 
@@ -157,11 +157,10 @@ def _renderer(character, size, samples):
     return Renderer(ctx, character, size=size, samples=samples, supersample=2)
 
 
-def _camera(renderer, view: str, size):
-    from engine.camera import front, three_quarter
+def _camera(renderer, view: str, size, zoom: float = 1.3):
+    from engine.render import portrait_camera
 
-    make = three_quarter if view == "three-quarter" else front
-    return make(renderer.bounds, *size)
+    return portrait_camera(renderer.bounds, view, *size, zoom=zoom)
 
 
 def _solve(character, pose):
