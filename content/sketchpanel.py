@@ -1,0 +1,1 @@
+"""The sketch panel's background: a generic face line drawing (placeholder, replaced below)."""
