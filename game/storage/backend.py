@@ -52,6 +52,19 @@ class Backend:
     def lock_for_migration(self) -> None:
         """Inside a transaction: keep other processes from migrating at the same time."""
 
+    # Liveness of an attempt in progress. SQLite serves one device: an attempt found in
+    # progress at start belonged to a process that died. A shared server needs to know whether
+    # the device that started it is still connected: it holds a lock while the attempt runs.
+    def hold_attempt(self, attempt_id: int) -> None:
+        """Mark ``attempt_id`` as being worked on by this connection."""
+
+    def release_attempt(self, attempt_id: int) -> None:
+        pass
+
+    def attempt_is_orphaned(self, attempt_id: int) -> bool:
+        """True when no live connection holds ``attempt_id`` (its writer died)."""
+        return True
+
     def close(self) -> None:
         raise NotImplementedError
 
@@ -271,6 +284,24 @@ class PostgresBackend(Backend):
     def lock_for_migration(self) -> None:
         # One migrating process at a time per database (kiosks and laptops start together).
         self.execute("SELECT pg_advisory_xact_lock(?)", (0x42464143,))
+
+    # Session-level advisory locks: released by the server when a client's connection ends,
+    # however it ends (kill -9 included).
+    _ATTEMPT_LOCK_CLASS = 0x4246
+
+    def hold_attempt(self, attempt_id: int) -> None:
+        self.execute("SELECT pg_advisory_lock(?, ?)", (self._ATTEMPT_LOCK_CLASS, int(attempt_id)))
+
+    def release_attempt(self, attempt_id: int) -> None:
+        self.execute("SELECT pg_advisory_unlock(?, ?)", (self._ATTEMPT_LOCK_CLASS, int(attempt_id)))
+
+    def attempt_is_orphaned(self, attempt_id: int) -> bool:
+        got = self.execute(
+            "SELECT pg_try_advisory_lock(?, ?)", (self._ATTEMPT_LOCK_CLASS, int(attempt_id))
+        )[0][0]
+        if got:
+            self.release_attempt(attempt_id)
+        return bool(got)
 
     def check_ours(self) -> None:
         tables = self.tables()

@@ -202,12 +202,21 @@ class Storage:
                     )
 
     def _recover(self) -> None:
-        rows = self.backend.execute(
-            "UPDATE attempts SET status = 'interrupted' WHERE status = 'in_progress' RETURNING id"
-        )
-        self.interrupted_attempts = len(rows)
-        if rows:
-            log.warning("%d attempt(s) were cut short by a crash; kept as interrupted", len(rows))
+        """Mark attempts whose writer died as ``interrupted`` (on a shared server, only those
+        whose device is no longer connected: another kiosk may be mid-attempt)."""
+        b = self.backend
+        rows = b.execute("SELECT id FROM attempts WHERE status = 'in_progress'")
+        orphans = [int(r[0]) for r in rows if b.attempt_is_orphaned(int(r[0]))]
+        for aid in orphans:
+            b.execute(
+                "UPDATE attempts SET status = 'interrupted' WHERE id = ? AND status = 'in_progress'",
+                (aid,),
+            )
+        self.interrupted_attempts = len(orphans)
+        if orphans:
+            log.warning(
+                "%d attempt(s) were cut short by a crash; kept as interrupted", len(orphans)
+            )
 
     # -------------------------------------------------------------------------- settings
 
@@ -414,12 +423,15 @@ class Storage:
         if emotion is not None and emotion not in EMOTIONS:
             raise ValueError(f"emotion must be one of {EMOTIONS}, got {emotion!r}")
         session = self.session(session_id)
-        row = self.backend.execute(
-            "INSERT INTO attempts (session_id, child_id, mode, emotion, target_pose, started_at, "
-            "status) VALUES (?, ?, ?, ?, ?, ?, 'in_progress') RETURNING id",
-            (session_id, session.child_id, mode, emotion, target_pose, _now(now)),
-        )
-        return self.attempt(int(row[0][0]))
+        with self.backend.transaction():  # visible to others only once it is held
+            row = self.backend.execute(
+                "INSERT INTO attempts (session_id, child_id, mode, emotion, target_pose, "
+                "started_at, status) VALUES (?, ?, ?, ?, ?, ?, 'in_progress') RETURNING id",
+                (session_id, session.child_id, mode, emotion, target_pose, _now(now)),
+            )
+            attempt_id = int(row[0][0])
+            self.backend.hold_attempt(attempt_id)
+        return self.attempt(attempt_id)
 
     def attempt(self, attempt_id: int) -> Attempt:
         rows = self.backend.execute(
@@ -482,6 +494,7 @@ class Storage:
                     attempt_id,
                 ),
             )
+        self.backend.release_attempt(attempt_id)
         return self.attempt(attempt_id)
 
     def effort_counts(self, attempt_id: int) -> dict[str, int]:

@@ -320,3 +320,17 @@ def test_default_sqlite_lives_in_the_data_dir(tmp_path, monkeypatch):
         mode = db.backend.execute("PRAGMA journal_mode")[0][0]
         fk = db.backend.execute("PRAGMA foreign_keys")[0][0]
         assert (mode, fk) == ("wal", 1)
+
+
+def test_shared_server_only_interrupts_attempts_of_gone_devices(pg_url):
+    kiosk = open_storage(pg_url)
+    child = kiosk.create_child("Nina")
+    s = kiosk.start_session(child.id, now=1.0)
+    running = kiosk.start_attempt(s.id, "mirror", "happy", now=2.0)
+    with open_storage(pg_url) as laptop:  # the kiosk is still connected, mid-attempt
+        assert laptop.interrupted_attempts == 0
+        assert laptop.attempt(running.id).status == "in_progress"
+    kiosk.close()  # the kiosk goes away without finishing (a crash closes it the same way)
+    with open_storage(pg_url) as laptop:
+        assert laptop.interrupted_attempts == 1
+        assert laptop.attempt(running.id).status == "interrupted"
