@@ -380,8 +380,9 @@ class App:
                 self.open_pin_pad()
 
     # --- the loop -----------------------------------------------------------------------------
-    def step(self, dt: float, events: list | None = None) -> None:
-        """Handle ``events`` (pygame events), run fixed-rate updates for ``dt`` seconds, draw."""
+    def step(self, dt: float, events: list | None = None, draw: bool = True) -> None:
+        """Handle ``events`` (pygame events), run fixed-rate updates for ``dt`` seconds, draw
+        (``draw=False``: tests fast-forwarding game time)."""
         for ev in events or ():
             self.handle(ev)
         self._accum += max(0.0, dt)
@@ -397,7 +398,8 @@ class App:
                 self.top.update(fixed)
         if steps == MAX_UPDATES_PER_STEP:
             self._accum = 0.0  # a long stall: drop the backlog rather than spiral
-        self.draw()
+        if draw:
+            self.draw()
 
     def _check_idle(self) -> None:
         if not self.kiosk:

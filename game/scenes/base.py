@@ -52,6 +52,8 @@ class UIScene(Scene):
     def draw_background(self, surface) -> None:
         if self._bg is None or self._bg.get_size() != surface.get_size():
             self._bg = theme.vertical_gradient(surface.get_size(), theme.BG_TOP, theme.BG)
+            if pygame.display.get_surface() is not None:
+                self._bg = self._bg.convert()  # a plain copy per frame, no blending
         surface.blit(self._bg, (0, 0))
 
     def draw(self, surface) -> None:

@@ -796,11 +796,8 @@ class BuildAFaceScene(UIScene):
         return None
 
     def draw(self, surface) -> None:
-        self.draw_background(surface)
+        surface.blit(self._static(surface), (0, 0))
         ar = self.avatar_rect
-        border = theme.GLOW if self.face_mode else theme.PANEL_EDGE
-        theme.rounded(surface, ar.inflate(8, 8), border, 26)
-        theme.rounded(surface, ar, theme.AVATAR_BG, 22)
         img = self.view.surface(self.display_joints(), self.glow_region())
         surface.blit(img, ar)
         for role in self.roles.values():
@@ -841,6 +838,20 @@ class BuildAFaceScene(UIScene):
             img = icon(name, self.px(48), theme.GREEN).copy()
             img.set_alpha(alpha)
             surface.blit(img, img.get_rect(center=(x, y - self.px(60) * (1.4 - left))))
+
+    def _static(self, surface) -> pygame.Surface:
+        """Background and the avatar panel's frame, opaque, cached per size and mode."""
+        key = (surface.get_size(), self.face_mode, tuple(self.avatar_rect))
+        if getattr(self, "_static_key", None) != key:
+            img = pygame.Surface(surface.get_size())
+            self.draw_background(img)
+            ar = self.avatar_rect
+            border = theme.GLOW if self.face_mode else theme.PANEL_EDGE
+            theme.rounded(img, ar.inflate(8, 8), border, 26)
+            theme.rounded(img, ar, theme.AVATAR_BG, 22)
+            self._static_img = img.convert() if pygame.display.get_surface() else img
+            self._static_key = key
+        return self._static_img
 
     def _draw_slider_icons(self, surface) -> None:
         r = self.slider.rect

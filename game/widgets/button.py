@@ -77,7 +77,28 @@ class Button(Widget):
         return self._down is not None and self._inside
 
     def draw(self, surface) -> None:
-        r = self.rect.copy()
+        """Drawn once per look (state, icon, size) into a cached surface, then one blit."""
+        key = (
+            self.rect.size,
+            self.pressed,
+            self.toggled,
+            self.enabled,
+            self.icon_name,
+            self.label,
+            id(self.image),
+            self.fill,
+            self.fill_on,
+            self.ink,
+        )
+        if key != getattr(self, "_key", None):
+            pad = 8
+            img = pygame.Surface((self.rect.w + 2 * pad, self.rect.h + 2 * pad), pygame.SRCALPHA)
+            self._paint(img, pygame.Rect(pad, pad, self.rect.w, self.rect.h))
+            self._img, self._key, self._pad = img, key, pad
+        surface.blit(self._img, (self.rect.x - self._pad, self.rect.y - self._pad))
+
+    def _paint(self, surface, rect) -> None:
+        r = rect.copy()
         if self.pressed:
             r = r.move(0, 2)
         fill = self.fill_on if self.toggled else self.fill

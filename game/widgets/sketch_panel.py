@@ -84,6 +84,31 @@ class SketchPanel:
             self._bg_size = size
         return self._bg
 
+    def base(self, rig, hot) -> pygame.Surface:
+        """The panel, the face drawing and the canvases (cached per size and lit canvas)."""
+        key = (self.rect.size, id(rig), hot)
+        cache = self.__dict__.setdefault("_base", {})
+        if key not in cache:
+            if len(cache) > 24:
+                cache.clear()
+            r = self.rect
+            img = pygame.Surface(r.size, pygame.SRCALPHA)
+            local = pygame.Rect(0, 0, r.w, r.h)
+            theme.rounded(img, local, theme.PANEL_EDGE, 20)
+            theme.rounded(img, local.inflate(-6, -6), theme.PANEL, 18)
+            img.blit(self.background(), (0, 0))
+            overlay = pygame.Surface(r.size, pygame.SRCALPHA)
+            for region in rig.regions:
+                cr = self.canvas_px(region.canvas).move(-r.x, -r.y)
+                is_hot = region.name == hot
+                fill = theme.CANVAS_HOT if is_hot else theme.CANVAS_FILL
+                pygame.draw.rect(overlay, fill, cr, border_radius=12)
+                edge = (*theme.GLOW, 230) if is_hot else (*theme.CANVAS_EDGE, 120)
+                pygame.draw.rect(overlay, edge, cr, width=3 if is_hot else 2, border_radius=12)
+            img.blit(overlay, (0, 0))
+            cache[key] = img
+        return cache[key]
+
     def draw(
         self,
         surface,
@@ -98,18 +123,7 @@ class SketchPanel:
         eraser=False,
     ) -> None:
         r = self.rect
-        theme.rounded(surface, r.inflate(8, 8), theme.PANEL_EDGE, 22)
-        theme.rounded(surface, r, theme.PANEL, 18)
-        surface.blit(self.background(), r)
-        overlay = pygame.Surface(r.size, pygame.SRCALPHA)
-        for region in rig.regions:
-            cr = self.canvas_px(region.canvas).move(-r.x, -r.y)
-            is_hot = region.name == hot
-            fill = theme.CANVAS_HOT if is_hot else theme.CANVAS_FILL
-            pygame.draw.rect(overlay, fill, cr, border_radius=12)
-            edge = (*theme.GLOW, 230) if is_hot else (*theme.CANVAS_EDGE, 120)
-            pygame.draw.rect(overlay, edge, cr, width=3 if is_hot else 2, border_radius=12)
-        surface.blit(overlay, r)
+        surface.blit(self.base(rig, hot), r.topleft)
         from engine.solve import as_kind
 
         for region in rig.regions:

@@ -166,11 +166,11 @@ def test_idle_kiosk_returns_to_attract_and_clears_the_face(make_app):
     scene = app.push(BuildAFaceScene(app))
     drag(app, canvas_stroke_points(scene, "mouth_upper"))
     assert scene.editor.pose.curves
-    for _ in range(59 * 60):
-        app.step(DT)
+    for _ in range(59 * 10):
+        app.step(0.1, draw=False)
     assert app.top is scene  # not yet
-    for _ in range(2 * 60):
-        app.step(DT)
+    for _ in range(2 * 10):
+        app.step(0.1, draw=False)
     assert isinstance(app.top, AttractScene) and len(app.scenes) == 1
     tap(app, 400, 300)
     assert isinstance(app.top, StartScene)

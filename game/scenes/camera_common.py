@@ -1,0 +1,486 @@
+"""What the two camera modes share: opening the camera, analysing frames off the main thread,
+one-off background jobs, the countdown, kind messages for camera and face states, drawing a
+(mirrored) preview, and writing attempts through the event log (and the therapist's session
+when one is running).
+
+Registers the two modes' tiles in :mod:`game.scenes.mode_select` on import.
+
+Threads: a :class:`~analysis.frames.WebcamSource` captures on its own thread; an
+:class:`AnalysisWorker` reads it and runs the analyzer on a second thread, so the 60 fps UI
+only copies the newest result. Tests pass ``threaded=False`` and call :meth:`AnalysisWorker.pump`
+with the game time, which makes them deterministic. A frame is stamped with the monotonic
+clock on the worker thread (the analyzer's smoothing needs capture times, not game time)."""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pygame
+
+from game.i18n import N_, _
+
+log = logging.getLogger(__name__)
+
+ENV_CAMERA = "BUILDAFACE_CAMERA"  # a camera index, or a video / image / folder standing in
+DEFAULT_MATCH = 60.0  # the score that counts as a match without a therapist's session
+HOLD_S = 1.0  # mirror: hold a match this long to celebrate
+
+# preset pose names -> the storage layer's emotion names (game/storage/models.py EMOTIONS)
+PRESET_EMOTION = {
+    "joy": "happy",
+    "sadness": "sad",
+    "anger": "angry",
+    "surprise": "surprised",
+    "fear": "afraid",
+    "disgust": "disgusted",
+    "neutral": "neutral",
+}
+EMOTION_PRESET = {v: k for k, v in PRESET_EMOTION.items()}
+
+# Kind texts (English source, translated where drawn). Keys are analysis.SourceState /
+# analysis.Gate values, so this module does not need the analysis layer to import.
+CAMERA_TEXT = {
+    "starting": N_("Starting the camera..."),
+    "no camera": N_("I can't find a camera. You can play with a photo!"),
+    "camera busy": N_("The camera is busy with another program."),
+    "camera lost": N_("The camera went away. Plug it back in and we carry on."),
+    "ended": N_("The camera went away. Plug it back in and we carry on."),
+    "closed": N_("The camera is off."),
+}
+FACE_TEXT = {
+    "no face": N_("I can't see you. Come in front of the camera!"),
+    "look at the camera": N_("Look at the camera"),
+}
+
+
+def camera_message(state) -> str:
+    """The kind text for a SourceState ("" when the camera is fine)."""
+    value = getattr(state, "value", state)
+    text = CAMERA_TEXT.get(value)
+    return _(text) if text else ""
+
+
+def face_message(gate) -> str:
+    value = getattr(gate, "value", gate)
+    text = FACE_TEXT.get(value)
+    return _(text) if text else ""
+
+
+def hint_text(hint) -> str:
+    """A Score's hint in the child's language (the analysis layer's English sentence)."""
+    return "" if hint is None else _(hint.text)
+
+
+# --- the camera -------------------------------------------------------------------------------
+def open_camera(app):
+    """The frame source for a camera mode.
+
+    ``app.state["camera_factory"]`` (a callable returning a FrameSource; tests and kiosks), else
+    ``$BUILDAFACE_CAMERA`` (a camera index, or a video, image or folder that loops), else camera 0.
+    Never raises: a missing camera is a state of the source."""
+    from analysis.frames import WebcamSource, open_source
+
+    factory = app.state.get("camera_factory")
+    if factory is not None:
+        return factory()
+    spec = os.environ.get(ENV_CAMERA, "").strip()
+    if spec:
+        try:
+            return open_source(spec, loop=True)
+        except (OSError, ValueError) as exc:
+            log.warning("%s=%s not usable (%s); using camera 0", ENV_CAMERA, spec, exc)
+    return WebcamSource(device=0, width=640, height=480)
+
+
+def source_ok(source) -> bool:
+    return getattr(getattr(source, "state", None), "value", "ok") == "ok"
+
+
+class AnalysisWorker:
+    """Reads ``source`` and runs ``analyzer.process`` on each new frame, on its own thread.
+
+    ``latest()`` -> (seq, frame, result): the newest frame and its FrameResult (None before the
+    first); ``seq`` grows with each analysed frame. ``control(fn)`` runs ``fn(analyzer)`` between
+    frames (set a target, start a calibration). ``max_fps`` paces file-backed sources, which
+    would otherwise deliver frames as fast as they are read."""
+
+    def __init__(
+        self,
+        source,
+        analyzer,
+        *,
+        threaded: bool = True,
+        max_fps: float = 30.0,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.source = source
+        self.analyzer = analyzer
+        self.threaded = threaded
+        self.max_fps = max_fps
+        self.clock = clock
+        self._lock = threading.Lock()
+        self._control = threading.Lock()
+        self._stop = threading.Event()
+        self.frame: np.ndarray | None = None
+        self.result = None
+        self.seq = 0
+        self.process_ms: deque[float] = deque(maxlen=240)
+        self.errors = 0
+        self._thread = None
+        if threaded:
+            self._thread = threading.Thread(target=self._run, name="analysis", daemon=True)
+            self._thread.start()
+
+    @property
+    def state(self):
+        return self.source.state
+
+    def pump(self, t: float | None = None) -> bool:
+        """Read and analyse one frame (the caller's thread); True when one was analysed."""
+        try:
+            frame = self.source.read()
+        except (OSError, ValueError, RuntimeError) as exc:  # a broken file behind a source
+            log.info("frame source failed: %s", exc)
+            frame = None
+        if frame is None:
+            return False
+        start = time.perf_counter()
+        with self._control:
+            try:
+                result = self.analyzer.process(frame, self.clock() if t is None else t)
+            except (ValueError, RuntimeError, IndexError) as exc:  # never a dead camera mode
+                self.errors += 1
+                log.warning("frame not analysed: %s", exc)
+                return False
+        self.process_ms.append((time.perf_counter() - start) * 1000.0)
+        with self._lock:
+            self.frame, self.result = frame, result
+            self.seq += 1
+        return True
+
+    def _run(self) -> None:
+        period = 1.0 / self.max_fps if self.max_fps else 0.0
+        while not self._stop.is_set():
+            began = time.perf_counter()
+            if not self.pump():
+                self._stop.wait(0.004)
+                continue
+            rest = period - (time.perf_counter() - began)
+            if rest > 0:
+                self._stop.wait(rest)
+
+    def latest(self):
+        with self._lock:
+            return self.seq, self.frame, self.result
+
+    def control(self, fn: Callable) -> None:
+        with self._control:
+            fn(self.analyzer)
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        try:
+            self.source.close()
+        except (OSError, RuntimeError) as exc:
+            log.info("closing the camera: %s", exc)
+
+
+class Job:
+    """One piece of slow work (load and analyse a photo) off the main thread; ``done``,
+    ``result`` and ``error`` are read by the scene's update. ``threaded=False`` runs it at once."""
+
+    def __init__(self, fn: Callable, *args, threaded: bool = True) -> None:
+        self.result = None
+        self.error: BaseException | None = None
+        self.done = False
+        self._fn, self._args = fn, args
+        if threaded:
+            threading.Thread(target=self._run, name="job", daemon=True).start()
+        else:
+            self._run()
+
+    def _run(self) -> None:
+        try:
+            self.result = self._fn(*self._args)
+        except Exception as exc:  # reported to the scene as a kind message, never raised
+            log.warning("background job failed: %s", exc)
+            self.error = exc
+        self.done = True
+
+    def wait(self, timeout: float = 10.0) -> bool:
+        end = time.monotonic() + timeout
+        while not self.done and time.monotonic() < end:
+            time.sleep(0.005)
+        return self.done
+
+
+@dataclass
+class Countdown:
+    """3-2-1: ``start()``, then ``update(dt)``; ``number`` is 3, 2, 1 while running and
+    ``fired`` becomes True once when it reaches zero."""
+
+    seconds: float = 3.0
+    left: float = -1.0
+    fired: bool = False
+
+    @property
+    def running(self) -> bool:
+        return self.left > 0
+
+    @property
+    def number(self) -> int:
+        return int(np.ceil(self.left)) if self.running else 0
+
+    @property
+    def fraction(self) -> float:
+        """0..1 through the current second (drives a gentle ring)."""
+        return 0.0 if not self.running else 1.0 - (self.left - np.floor(self.left - 1e-9))
+
+    def start(self) -> None:
+        self.left = self.seconds
+        self.fired = False
+
+    def cancel(self) -> None:
+        self.left = -1.0
+
+    def update(self, dt: float) -> bool:
+        """True on the update where it reaches zero."""
+        if not self.running:
+            return False
+        self.left -= dt
+        if self.left <= 0:
+            self.left = -1.0
+            self.fired = True
+            return True
+        return False
+
+
+# --- drawing ----------------------------------------------------------------------------------
+def frame_surface(frame: np.ndarray, size: tuple[int, int], mirrored: bool) -> pygame.Surface:
+    """A BGR frame (H, W, 3) as a Surface filling ``size`` (centre crop), flipped when
+    ``mirrored`` (a mirror view of the child)."""
+    import cv2
+
+    w, h = int(size[0]), int(size[1])
+    fh, fw = frame.shape[:2]
+    scale = max(w / fw, h / fh)
+    cw, ch = min(fw, int(round(w / scale))), min(fh, int(round(h / scale)))
+    x0, y0 = (fw - cw) // 2, (fh - ch) // 2
+    crop = frame[y0 : y0 + ch, x0 : x0 + cw]
+    img = cv2.resize(crop, (w, h), interpolation=cv2.INTER_AREA)
+    if mirrored:
+        img = img[:, ::-1]
+    rgb = np.ascontiguousarray(img[..., ::-1])
+    return pygame.image.frombuffer(rgb.tobytes(), (w, h), "RGB").copy()
+
+
+def draw_card(surface, rect, message: str, icon_name: str = "camera", s: float = 1.0) -> None:
+    """A calm rounded card with an icon and a kind message (no camera, no face...)."""
+    from game.widgets import theme
+    from game.widgets.icons import icon
+
+    rect = pygame.Rect(rect)
+    theme.rounded(surface, rect, theme.PANEL, int(22 * s), border=2, shadow=True)
+    isz = int(min(rect.h * 0.4, 96 * s))
+    img = icon(icon_name, isz, theme.ACCENT)
+    surface.blit(img, img.get_rect(center=(rect.centerx, rect.y + rect.h * 0.38)))
+    draw_wrapped(surface, message, rect.inflate(-int(32 * s), 0), rect.y + rect.h * 0.72, s)
+
+
+def draw_wrapped(surface, message: str, rect, cy: float, s: float = 1.0, size: int = 30) -> None:
+    """``message`` in up to three centred lines inside ``rect``'s width, centred on ``cy``."""
+    from game.widgets import theme
+
+    size = int(size * s)
+    f = theme.font(size)
+    words, lines, cur = message.split(), [], ""
+    for word in words:
+        test = f"{cur} {word}".strip()
+        if f.size(test)[0] <= rect.w or not cur:
+            cur = test
+        else:
+            lines.append(cur)
+            cur = word
+    if cur:
+        lines.append(cur)
+    lh = int(size * 0.95)
+    y0 = cy - (len(lines) - 1) * lh / 2
+    for i, line in enumerate(lines[:3]):
+        theme.text(surface, line, (rect.centerx, y0 + i * lh), size, theme.INK)
+
+
+# --- attempts ---------------------------------------------------------------------------------
+def match_threshold(app) -> float:
+    runner = therapist_session(app)
+    if runner is not None:
+        try:
+            return float(runner.config.difficulty)
+        except (AttributeError, TypeError, ValueError):
+            pass
+    return DEFAULT_MATCH
+
+
+def therapist_session(app):
+    runner = app.state.get("therapist_session")
+    return None if runner is None or getattr(runner, "ended", False) else runner
+
+
+@dataclass
+class AttemptLog:
+    """One try at one target: ``attempt_start``, ``attempt_score`` (at most every
+    ``score_every`` seconds), ``attempt_success`` (once), ``attempt_end``, all through
+    ``app.event_log``; mirrored into the therapist's running session when there is one.
+
+    Times: ``now`` is the game time (seconds); ``elapsed`` in the events is since the start."""
+
+    app: object
+    mode: str  # "mimic" | "mirror"
+    target: str  # a preset name, "timeline:N" or "photo:<what>"
+    emotion: str | None = None
+    score_every: float = 0.25
+    started: float = 0.0
+    scores: list = field(default_factory=list)  # [(elapsed, overall, brows, eyes, mouth)]
+    best: float | None = None
+    time_to_success: float | None = None
+    ended: bool = False
+    _last_logged: float = -1e9
+
+    def begin(self, now: float) -> AttemptLog:
+        self.started = now
+        self.app.event_log.record(
+            "attempt_start", mode=self.mode, target=self.target, emotion=self.emotion
+        )
+        runner = therapist_session(self.app)
+        if runner is not None:
+            try:
+                runner.begin_attempt(self.mode, self.emotion, self.target)
+            except Exception as exc:  # the database must never stop the game
+                log.warning("attempt not started in the session: %s", exc)
+        return self
+
+    def score(self, now: float, score, force: bool = False) -> None:
+        if self.ended or score is None:
+            return
+        elapsed = now - self.started
+        self.best = score.overall if self.best is None else max(self.best, score.overall)
+        if not force and elapsed - self._last_logged < self.score_every:
+            return
+        self._last_logged = elapsed
+        a = score.areas
+        row = (round(elapsed, 3), round(score.overall, 2), *(round(a[k], 2) for k in AREA_KEYS))
+        self.scores.append(row)
+        self.app.event_log.record(
+            "attempt_score",
+            mode=self.mode,
+            target=self.target,
+            elapsed=row[0],
+            overall=row[1],
+            brows=row[2],
+            eyes=row[3],
+            mouth=row[4],
+        )
+        runner = therapist_session(self.app)
+        if runner is not None:
+            try:
+                runner.score(row[1], row[2], row[3], row[4])
+            except Exception as exc:
+                log.warning("score not kept in the session: %s", exc)
+
+    def success(self, now: float) -> None:
+        if self.ended or self.time_to_success is not None:
+            return
+        self.time_to_success = round(now - self.started, 3)
+        self.app.event_log.record(
+            "attempt_success",
+            mode=self.mode,
+            target=self.target,
+            time_to_success=self.time_to_success,
+        )
+
+    def end(self, now: float, status: str = "done") -> None:
+        if self.ended:
+            return
+        self.ended = True
+        ok = self.time_to_success is not None
+        self.app.event_log.record(
+            "attempt_end",
+            mode=self.mode,
+            target=self.target,
+            emotion=self.emotion,
+            success=ok,
+            time_to_success=self.time_to_success,
+            best=None if self.best is None else round(self.best, 2),
+            duration=round(now - self.started, 3),
+            samples=len(self.scores),
+            status=status,
+        )
+        runner = therapist_session(self.app)
+        if runner is not None:
+            try:
+                runner.end_attempt(success=ok, status=status)
+            except Exception as exc:
+                log.warning("attempt not finished in the session: %s", exc)
+
+
+AREA_KEYS = ("brows", "eyes", "mouth")
+
+
+# --- the mode tiles ---------------------------------------------------------------------------
+def mode_allowed(app, mode: str) -> bool:
+    runner = therapist_session(app)
+    if runner is None:
+        return True
+    try:
+        return mode in tuple(runner.config.modes)
+    except (AttributeError, TypeError):
+        return True
+
+
+def _mimic(app):
+    from game.scenes.mimic import PhotoCaptureScene
+
+    return PhotoCaptureScene(app)
+
+
+def _mirror(app):
+    from game.scenes.mirror import MirrorScene
+
+    return MirrorScene(app)
+
+
+def register_modes() -> None:
+    from game.scenes.mode_select import ModeEntry, register_mode
+    from game.widgets import theme
+
+    register_mode(
+        ModeEntry(
+            "mimic",
+            "face",
+            N_("Mimic your picture"),
+            _mimic,
+            lambda app: mode_allowed(app, "mimic"),
+            theme.PEACH_SOFT,
+        )
+    )
+    register_mode(
+        ModeEntry(
+            "mirror",
+            "camera",
+            N_("Mirror"),
+            _mirror,
+            lambda app: mode_allowed(app, "mirror"),
+            theme.ACCENT_SOFT,
+        )
+    )
+
+
+register_modes()
