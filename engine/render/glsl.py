@@ -15,7 +15,7 @@ _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
 
 @functools.cache
 def _read(name: str) -> str:
-    return resources.files(__package__).joinpath("shaders", name).read_text(encoding="utf-8")
+    return resources.files("engine.render.shaders").joinpath(name).read_text(encoding="utf-8")
 
 
 def _expand(name: str, seen: tuple[str, ...] = ()) -> str:

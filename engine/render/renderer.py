@@ -18,7 +18,7 @@ import numpy as np
 
 from engine.camera import Camera, framing, front, orbit
 from engine.character import PART_ID, PARTS, Character
-from engine.render import shaders
+from engine.render import glsl
 from engine.render.context import GLUnavailable, import_moderngl, is_software
 from engine.skinning import MAX_INFLUENCES
 
@@ -296,13 +296,13 @@ class Renderer:
             try:
                 if name == "feedback":
                     prog = self.ctx.program(
-                        vertex_shader=shaders.source("skin_feedback.vert", **defines),
+                        vertex_shader=glsl.source("skin_feedback.vert", **defines),
                         varyings=["out_pos"],
                     )
                 else:
                     prog = self.ctx.program(
-                        vertex_shader=shaders.source(f"{name}.vert", **defines),
-                        fragment_shader=shaders.source(f"{name}.frag", **defines),
+                        vertex_shader=glsl.source(f"{name}.vert", **defines),
+                        fragment_shader=glsl.source(f"{name}.frag", **defines),
                     )
             except self.moderngl.Error as exc:
                 raise GLUnavailable(f"the {name} shaders do not compile here: {exc}") from exc

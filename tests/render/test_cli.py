@@ -28,6 +28,8 @@ def fake_content(monkeypatch, face):
             raise KeyError(name)
         return face
 
+    real_load_pose = cli.load_pose
+    monkeypatch.setattr(cli, "load_pose", lambda s: presets.get(s) or real_load_pose(s))
     monkeypatch.setattr(cli, "load_character", lambda n: _wrap(cli, load_character, n))
     monkeypatch.setattr(cli, "character_ids", lambda: ["testface"])
     monkeypatch.setattr(cli, "preset_names", lambda: list(presets))
@@ -104,10 +106,7 @@ def test_render_without_gl_names_the_packages(tmp_path, fake_content, monkeypatc
     assert not (tmp_path / "x.png").exists()
 
 
-def test_retarget_and_contact_sheet(tmp_path, fake_content, monkeypatch):
-    import game.cli.render as cli
-
-    monkeypatch.setattr(cli, "load_pose", lambda spec: fake_content[spec])
+def test_retarget_and_contact_sheet(tmp_path, fake_content):
     out = tmp_path / "sheet.png"
     rc = main(
         [

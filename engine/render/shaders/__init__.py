@@ -1,0 +1,1 @@
+"""GLSL sources of the renderer, loaded by name through engine.render.shaders."""
