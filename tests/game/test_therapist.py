@@ -218,10 +218,15 @@ def test_change_pin_then_the_kiosk_pad_needs_it(env):
     assert app.storage.check_pin("4826") and app.top.done
     stored = app.storage.get_setting("pin_hash")
     assert "4826" not in stored
-    # the kiosk's PIN pad now checks the stored PIN
-    app.reset(TherapistHomeScene(app))
-    app.open_pin_pad()
+    # the kiosk's PIN pad (a 3 s press on a corner) now checks the stored PIN
+    from game.scenes.start import StartScene
+
+    app.reset(StartScene(app))
+    app.dispatch(Pointer(DOWN, "f1", 6, 6, app.time, 1, True, "touch"))
+    for _ in range(32):
+        app.step(0.1)
     assert isinstance(app.top, StoragePinPadScene)
+    app.dispatch(Pointer(UP, "f1", 6, 6, app.time, 1, False, "touch"))
     for d in "1234":  # the old default no longer opens it
         tap(app, f"pin_{d}")
     tap(app, "pin_ok")
@@ -270,3 +275,17 @@ def test_a_database_that_cannot_open_keeps_the_game_running(tmp_path, monkeypatc
     finally:
         THERAPIST_AREA.clear()
         app.close()
+
+
+def test_before_a_pin_is_set_the_game_settings_pin_opens_the_area(env):
+    app = env
+    assert not app.storage.has_pin()
+    app.open_pin_pad()
+    for d in "9999":
+        tap(app, f"pin_{d}")
+    tap(app, "pin_ok")
+    assert isinstance(app.top, StoragePinPadScene)  # wrong: still locked
+    for d in "1234":  # the game's default PIN (game/settings.py)
+        tap(app, f"pin_{d}")
+    tap(app, "pin_ok")
+    assert isinstance(app.top, TherapistHomeScene)
