@@ -24,6 +24,8 @@ log = logging.getLogger(__name__)
 # Scenes where a tap's position would give away what was typed (a name on the on-screen
 # keyboard, a PIN): their taps are stored without coordinates.
 REDACTED_SCENES = frozenset({"pin_pad", "therapist_pin", "therapist_name"})
+# Taps of the grown-ups (PIN pad, therapist area) never count as the child's effort.
+GROWN_UP_SCENE_PREFIXES = ("pin_pad", "therapist", "grownups")
 
 
 def _driver_errors() -> tuple[type[BaseException], ...]:
@@ -90,6 +92,8 @@ class StorageEventLog:
             key: fields.pop(key, getattr(self, key))
             for key in ("child_id", "session_id", "attempt_id")
         }
+        if str(fields.get("scene", "")).startswith(GROWN_UP_SCENE_PREFIXES):
+            ids["attempt_id"] = None
         self._pending.append(
             {
                 "t": self.clock() if t is None else float(t),

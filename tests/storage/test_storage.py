@@ -334,3 +334,18 @@ def test_shared_server_only_interrupts_attempts_of_gone_devices(pg_url):
     with open_storage(pg_url) as laptop:
         assert laptop.interrupted_attempts == 1
         assert laptop.attempt(running.id).status == "interrupted"
+
+
+def test_grown_up_taps_never_count_as_the_childs_effort(db):
+    child = db.create_child("Olga")
+    s = db.start_session(child.id)
+    a = db.start_attempt(s.id, "build", "happy")
+    log = StorageEventLog(db, clock=lambda: 1.0, child_id=child.id, session_id=s.id)
+    log.bind(attempt_id=a.id)
+    log.record("tap", x=10, y=20, scene="build_a_face")
+    log.record("tap", x=500, y=300, scene="therapist_child")
+    log.record("tap", x=40, y=60, scene="pin_pad")
+    done = db.finish_attempt(a.id, success=True)
+    assert done.clicks == 1
+    pin_tap = db.events(kinds=["tap"])[-1]
+    assert pin_tap.data == {"scene": "pin_pad"}  # no position: it would give the PIN away
