@@ -48,7 +48,7 @@ class AvatarFeatures:
         self._weights = character.rig.skin.matrix[rows]
         self._order = [anchors.names.index(n) for n in SEMANTIC_POINTS]
         self.neutral_raw = raw_features(front_points(character.semantic_points(None)), y_down=False)
-        self._cache: dict[int, np.ndarray] = {}
+        self._cache: dict[int, tuple[Pose, np.ndarray]] = {}
         samples = [self.raw_pose(p) for p in (presets or {}).values()]
         scale = range_from_samples(self.neutral_raw, samples) if samples else None
         base = Neutral.prior()
@@ -68,10 +68,15 @@ class AvatarFeatures:
         return raw_features(self.points(joints)[:, :2], y_down=False)
 
     def raw_pose(self, pose: Pose) -> np.ndarray:
-        key = id(pose)
-        if key not in self._cache:
-            self._cache[key] = self.raw_joints(solve(self.character.rig, pose))
-        return self._cache[key]
+        """Raw features (F,) of ``pose`` solved on the character (cached per Pose object)."""
+        hit = self._cache.get(id(pose))
+        if hit is not None and hit[0] is pose:
+            return hit[1]
+        raw = self.raw_joints(solve(self.character.rig, pose))
+        if len(self._cache) >= 64:
+            self._cache.pop(next(iter(self._cache)))
+        self._cache[id(pose)] = (pose, raw)  # the pose is kept, so its id is not reused
+        return raw
 
     def relative_joints(self, joints: np.ndarray) -> np.ndarray:
         return self.neutral.relative(self.raw_joints(joints))
