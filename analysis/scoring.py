@@ -135,6 +135,22 @@ _TEXTS = {
 SMALL_CHANGE = 0.5  # below this many ranges a hint says "a bit"/"a little"
 
 
+def _sentence(text: str) -> str:
+    return text[0].upper() + text[1:]
+
+
+def hint_sentences() -> tuple[str, ...]:
+    """Every sentence a Hint's ``text`` can be (English source strings, e.g. for a translation
+    catalogue: the game translates ``hint.text`` with ``_()``)."""
+    out = []
+    for big, small, side_big, side_small in _TEXTS.values():
+        out += [_sentence(big), _sentence(small)]
+        for template in (side_big, side_small):
+            if template is not None:
+                out += [_sentence(template.format(side=side)) for side in ("left", "right")]
+    return tuple(dict.fromkeys(out))
+
+
 def _base(feature: str) -> tuple[str, str | None]:
     if feature.endswith("_R"):
         return feature[:-2], "right"
@@ -167,7 +183,7 @@ def _hint(diff_face: np.ndarray) -> Hint | None:
     else:
         text = (side_small if gentle else side_big).format(side=side)
     key = f"{base}.{'more' if direction > 0 else 'less'}" + (f".{side}" if side else "")
-    return Hint(key, base, direction, side, text[0].upper() + text[1:], amount)
+    return Hint(key, base, direction, side, _sentence(text), amount)
 
 
 def pair_sides(face: np.ndarray, mirrored: bool) -> np.ndarray:

@@ -93,15 +93,22 @@ def _preset_names(content) -> list[str]:
 
 
 def _character_and_presets(character_id: str):
+    import sys
+
     import content
     from analysis.avatar import AvatarFeatures
     from game.cli import CommandError
 
     try:
         character = content.load_character(character_id)
-    except (KeyError, LookupError) as exc:
-        raise CommandError(f"unknown character {character_id!r} ({exc})") from exc
-    presets = {name: content.load_preset(name) for name in _preset_names(content)}
+    except (KeyError, LookupError, FileNotFoundError) as exc:
+        raise CommandError(str(exc).strip("'\"")) from exc
+    presets = {}
+    for name in _preset_names(content):
+        try:
+            presets[name] = content.load_preset(name)
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"warning: preset {name!r} unavailable ({exc})", file=sys.stderr)
     return character, presets, AvatarFeatures(character, presets)
 
 

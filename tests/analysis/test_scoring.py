@@ -108,3 +108,23 @@ def test_hold_timer_celebrates_a_match_held_for_a_second():
     assert not hold.update(60, 1.9)
     assert not hold.update(80, 2.0) and not hold.update(80, 2.9)
     assert hold.update(80, 3.0)
+
+
+def test_every_hint_is_one_of_the_listed_sentences():
+    import itertools
+
+    from analysis.scoring import hint_sentences
+
+    sentences = set(hint_sentences())
+    assert "Raise your left eyebrow" in sentences and "Smile a bit more" in sentences
+    seen = set()
+    for i, amount, other in itertools.product(
+        range(len(FEATURES)), (-1.0, -0.3, 0.3, 1.0), (0.0, 1.0)
+    ):
+        diff = np.zeros(len(FEATURES))
+        diff[i] = amount
+        diff[(i + 1) % len(FEATURES)] = other * 0.1
+        hint = compare(np.zeros(len(FEATURES)), diff).hint
+        assert hint is not None and hint.text in sentences, hint
+        seen.add(hint.text)
+    assert len(seen) > 30
