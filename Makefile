@@ -28,6 +28,10 @@ format: venv
 bench: venv
 	SDL_VIDEODRIVER=offscreen $(BIN)/buildaface bench --json
 
+# every game scene at 1280x720 and 1024x768, driven by synthetic pointer events (docs/game.md)
+screenshots: venv
+	SDL_VIDEODRIVER=offscreen $(BIN)/buildaface play --screenshots docs/screenshots
+
 venv: system $(STAMP)
 
 $(STAMP): pyproject.toml

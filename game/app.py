@@ -84,7 +84,7 @@ class CharacterProvider:
     def list(self) -> list[str]:
         import content
 
-        return list(content.list_characters())
+        return [getattr(c, "id", c) for c in content.list_characters()]
 
     def load(self, character_id: str):
         import content

@@ -11,6 +11,7 @@ import os
 import time
 
 PROCESS_START = time.perf_counter()
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -115,7 +116,12 @@ def canvas_stroke_points(scene, region: str, shape: str = "smile", n: int = 24):
         else:
             y = rect.y + rect.h * (0.2 + 0.1 * bend)
         pts.append((x, y))
-    return pts
+    # canvases may overlap (the smaller one wins): start where the stroke lands in ``region``
+    rig = scene.editor.rig
+    first = next(
+        (i for i, p in enumerate(pts) if rig.region_at(*scene.panel.to_panel(*p)) == region), 0
+    )
+    return pts[first:] if len(pts) - first >= 6 else pts
 
 
 def take_screenshots(out_dir, provider=None, sizes=SHOT_SIZES) -> list[str]:

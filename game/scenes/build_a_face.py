@@ -227,15 +227,25 @@ class BuildAFaceScene(UIScene):
         self._sync_widgets()
 
     def _preset_names(self) -> list[str]:
-        try:
-            names = list(self.app.provider.presets())
-        except Exception as exc:
-            log.info("no presets: %s", exc)
-            return []
-        order = [n for n in PRESET_ORDER if n in names] + [
-            n for n in names if n not in PRESET_ORDER
-        ]
-        return order
+        """Presets that load (cached on the App): a missing one never shows a dead button."""
+        cache = self.app.state.setdefault("presets", {})
+        if "_names" not in cache:
+            try:
+                names = list(self.app.provider.presets())
+            except Exception as exc:
+                log.info("no presets: %s", exc)
+                names = []
+            ok = []
+            for n in names:
+                try:
+                    cache[n] = self.app.provider.preset(n)
+                    ok.append(n)
+                except Exception as exc:
+                    log.info("preset %s unavailable: %s", n, exc)
+            cache["_names"] = [p for p in PRESET_ORDER if p in ok] + [
+                p for p in ok if p not in PRESET_ORDER
+            ]
+        return cache["_names"]
 
     def _thumb_of(self, cid: str):
         try:
@@ -340,10 +350,8 @@ class BuildAFaceScene(UIScene):
 
     def use_preset(self, name: str) -> None:
         self.stop()
-        try:
-            pose = self.app.provider.preset(name)
-        except Exception as exc:
-            log.warning("preset %s unavailable: %s", name, exc)
+        pose = self.app.state.get("presets", {}).get(name)
+        if pose is None:
             return
         self.editor.load_preset(name, pose)
         self._sync_widgets()

@@ -103,13 +103,40 @@ def source_ok(source) -> bool:
     return getattr(getattr(source, "state", None), "value", "ok") == "ok"
 
 
-class AnalysisWorker:
-    """Reads ``source`` and runs ``analyzer.process`` on each new frame, on its own thread.
+_TRACKER_LOCK = threading.Lock()
+_TRACKER: list = []
 
+
+def shared_tracker():
+    """The dlib detect-then-track FaceTracker, made once per process (loading the 68-point
+    model takes seconds: call this off the main thread). Raises the analysis layer's
+    MissingDependency (a RuntimeError) when dlib or its model is not installed."""
+    with _TRACKER_LOCK:
+        if not _TRACKER:
+            from analysis.faces import FaceTracker
+
+            _TRACKER.append(FaceTracker())
+        tracker = _TRACKER[0]
+    tracker.reset()
+    return tracker
+
+
+def make_analyzer(mirrored: bool = True):
+    """An Analyzer on the shared tracker (see :func:`shared_tracker`)."""
+    from analysis.pipeline import Analyzer
+
+    return Analyzer(tracker=shared_tracker(), mirrored=mirrored)
+
+
+class AnalysisWorker:
+    """Reads ``source`` and runs the analyzer on each new frame, on its own thread.
+
+    ``analyzer``: an Analyzer, or a factory that makes one (called on the worker thread, since
+    loading the face model is slow; ``failed`` holds a message when it cannot be made).
     ``latest()`` -> (seq, frame, result): the newest frame and its FrameResult (None before the
     first); ``seq`` grows with each analysed frame. ``control(fn)`` runs ``fn(analyzer)`` between
-    frames (set a target, start a calibration). ``max_fps`` paces file-backed sources, which
-    would otherwise deliver frames as fast as they are read."""
+    frames (set a target, start a calibration; queued until the analyzer exists). ``max_fps``
+    paces file-backed sources, which would otherwise deliver frames as fast as they are read."""
 
     def __init__(
         self,
@@ -121,18 +148,21 @@ class AnalysisWorker:
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.source = source
-        self.analyzer = analyzer
+        self._factory = None if hasattr(analyzer, "process") else analyzer
+        self.analyzer = None if self._factory is not None else analyzer
         self.threaded = threaded
         self.max_fps = max_fps
         self.clock = clock
         self._lock = threading.Lock()
         self._control = threading.Lock()
+        self._pending: list[Callable] = []
         self._stop = threading.Event()
         self.frame: np.ndarray | None = None
         self.result = None
         self.seq = 0
         self.process_ms: deque[float] = deque(maxlen=240)
         self.errors = 0
+        self.failed: str | None = None
         self._thread = None
         if threaded:
             self._thread = threading.Thread(target=self._run, name="analysis", daemon=True)
@@ -142,8 +172,32 @@ class AnalysisWorker:
     def state(self):
         return self.source.state
 
+    @property
+    def ready(self) -> bool:
+        return self.analyzer is not None
+
+    def _ensure(self) -> bool:
+        if self.analyzer is not None:
+            return True
+        if self.failed is not None:
+            return False
+        try:
+            analyzer = self._factory()
+        except (RuntimeError, OSError, ImportError) as exc:
+            self.failed = str(exc)
+            log.warning("face analysis unavailable: %s", exc)
+            return False
+        with self._control:
+            for fn in self._pending:
+                fn(analyzer)
+            self._pending.clear()
+            self.analyzer = analyzer
+        return True
+
     def pump(self, t: float | None = None) -> bool:
         """Read and analyse one frame (the caller's thread); True when one was analysed."""
+        if not self._ensure():
+            return False
         try:
             frame = self.source.read()
         except (OSError, ValueError, RuntimeError) as exc:  # a broken file behind a source
@@ -167,6 +221,8 @@ class AnalysisWorker:
 
     def _run(self) -> None:
         period = 1.0 / self.max_fps if self.max_fps else 0.0
+        if not self._ensure():
+            return
         while not self._stop.is_set():
             began = time.perf_counter()
             if not self.pump():
@@ -182,12 +238,15 @@ class AnalysisWorker:
 
     def control(self, fn: Callable) -> None:
         with self._control:
-            fn(self.analyzer)
+            if self.analyzer is None:
+                self._pending.append(fn)
+            else:
+                fn(self.analyzer)
 
     def close(self) -> None:
         self._stop.set()
         if self._thread is not None:
-            self._thread.join(timeout=2.0)
+            self._thread.join(timeout=5.0)
         try:
             self.source.close()
         except (OSError, RuntimeError) as exc:

@@ -61,7 +61,7 @@ class ExportScene(Overlay):
         self.ui.widgets.clear()
         w, h = self.size
         b = self.px(150)
-        gap = self.px(40)
+        gap = self.px(52)
         self.card = pygame.Rect(0, 0, 2 * b + 3 * gap, b + 2 * gap)
         self.card.center = (w // 2, h // 2)
         self.button(
@@ -80,7 +80,7 @@ class ExportScene(Overlay):
         )
         c = self.px(72)
         self.button(
-            pygame.Rect(self.card.right - c // 2 - 8, self.card.top - c // 2 + 8, c, c),
+            pygame.Rect(self.card.right - c // 2, self.card.top - c // 2, c, c),
             "close",
             self.app.pop,
             name="close",

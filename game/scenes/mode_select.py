@@ -72,3 +72,7 @@ class ModeSelectScene(UIScene):
 
     def choose(self, entry: ModeEntry) -> None:
         self.app.push(entry.factory(self.app))
+
+
+# The camera modes (mimic your picture, mirror) register their tiles on import.
+import game.scenes.camera_common  # noqa: E402, F401

@@ -28,7 +28,7 @@ class PinPadScene(Overlay):
         self.ui.add(self.pad)
         b = self.px(72)
         self.button(
-            pygame.Rect(self.card.right - b // 2 - 8, self.card.top - b // 2 + 8, b, b),
+            pygame.Rect(self.card.right - b // 2, self.card.top - b // 2, b, b),
             "close",
             self.app.pop,
             name="close",

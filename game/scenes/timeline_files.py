@@ -49,7 +49,7 @@ class TimelineFilesScene(Overlay):
         self.card = pygame.Rect(self.px(60), self.px(60), w - 2 * self.px(60), h - 2 * self.px(60))
         b = self.px(72)
         self.button(
-            pygame.Rect(self.card.right - b // 2 - 8, self.card.top - b // 2 + 8, b, b),
+            pygame.Rect(self.card.right - b // 2, self.card.top - b // 2, b, b),
             "close",
             self.app.pop,
             name="close",

@@ -1,0 +1,492 @@
+"""Mirror (webcam mimic): the avatar shows a pose, the child copies it in front of the camera.
+
+- The target is a preset emotion (the session's emotions when a therapist started one) or one
+  of the poses on the Build-a-Face timeline (``MirrorScene(app, targets=[(name, pose)])``).
+- A small live preview, mirrored, shows the child; a meter shows how close each area is and
+  one line gives the single most useful hint.
+- A webcam session starts with a short neutral calibration ("make a calm face"); it can be
+  skipped (the built-in prior neutral is then used).
+- Holding a match (overall >= the session's difficulty, default 60) for one second celebrates:
+  stars rise gently around the avatar, a soft chime; no flashing.
+- No face or a turned head: a kind prompt, never a low score. No camera, busy, unplugged: a
+  kind card (the camera reconnects on its own); the photo mode stays one tap away.
+
+Attempts (target, scores over time, time to success) go through ``app.event_log``
+(camera_common.AttemptLog)."""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+import pygame
+
+from game.avatar_view import AvatarView
+from game.i18n import _
+from game.input import Pointer
+from game.scenes.base import UIScene
+from game.scenes.camera_common import (
+    HOLD_S,
+    PRESET_EMOTION,
+    AnalysisWorker,
+    AttemptLog,
+    camera_message,
+    draw_card,
+    draw_wrapped,
+    face_message,
+    frame_surface,
+    hint_text,
+    make_analyzer,
+    match_threshold,
+    open_camera,
+    source_ok,
+    therapist_session,
+)
+from game.scenes.character_select import load_characters
+from game.scenes.face_editor import fit_pose
+from game.widgets import theme
+from game.widgets.icons import icon
+from game.widgets.meter import Meter
+
+log = logging.getLogger(__name__)
+
+PRESET_ORDER = ("joy", "sadness", "anger", "surprise", "fear", "disgust", "neutral")
+CALIBRATION_FRAMES = 30
+CELEBRATE_S = 3.0
+
+
+def default_targets(app) -> list[tuple[str, object]]:
+    """(name, Pose) to copy: the Build-a-Face timeline's poses (when one is open below), then
+    the presets (the session's emotions when a therapist started one)."""
+    out: list[tuple[str, object]] = []
+    try:
+        from game.scenes.build_a_face import BuildAFaceScene
+
+        face = app.find(BuildAFaceScene)
+    except ImportError:
+        face = None
+    if face is not None:
+        for i, k in enumerate(getattr(face, "keys", [])):
+            out.append((f"timeline:{i + 1}", k.pose))
+    try:
+        names = list(app.provider.presets())
+    except Exception as exc:  # no content: only timeline poses
+        log.info("no presets: %s", exc)
+        names = []
+    runner = therapist_session(app)
+    wanted = None
+    if runner is not None:
+        emotions = set(getattr(runner.config, "emotions", ()))
+        wanted = {p for p, e in PRESET_EMOTION.items() if e in emotions}
+    ordered = [n for n in PRESET_ORDER if n in names] + [n for n in names if n not in PRESET_ORDER]
+    for name in ordered:
+        if name == "neutral" and wanted is None:
+            continue
+        if wanted is not None and name not in wanted:
+            continue
+        try:
+            out.append((name, app.provider.preset(name)))
+        except Exception as exc:
+            log.info("preset %s unavailable: %s", name, exc)
+    return out
+
+
+class MirrorScene(UIScene):
+    name = "mirror"
+
+    def __init__(
+        self,
+        app,
+        targets: list[tuple[str, object]] | None = None,
+        *,
+        threaded: bool = True,
+        calibrate: bool = True,
+        source=None,
+    ) -> None:
+        self.chars = load_characters(app)
+        cid = app.state.get("character") or next(iter(self.chars), None)
+        if cid not in self.chars:
+            cid = next(iter(self.chars), None)
+        self.character = self.chars.get(cid) if cid else None
+        self.targets = list(targets) if targets is not None else default_targets(app)
+        self.index = 0
+        self.threshold = match_threshold(app)
+        self.view = AvatarView(app, self.character, (512, 512)) if self.character else None
+        self.features = self._avatar_features(app)
+        self.calibrate = calibrate
+        self.worker = AnalysisWorker(
+            source if source is not None else open_camera(app),
+            lambda: make_analyzer(mirrored=True),
+            threaded=threaded,
+        )
+        if calibrate:
+            self.worker.control(lambda a: a.start_calibration(CALIBRATION_FRAMES))
+        self.calibrated = not calibrate
+        self.hold = 0.0
+        self.celebrate = 0.0
+        self.stars: list[list[float]] = []  # [x, y, speed, phase, size]
+        self.attempt: AttemptLog | None = None
+        self.score = None
+        self.result = None
+        self._seen = 0
+        self._preview: pygame.Surface | None = None
+        self._preview_seq = -1
+        self._camera_state = None
+        self._joints = None
+        self._closed = False
+        self.message = ""
+        super().__init__(app)
+        self.meter = Meter(self.meter_rect, show_overall=True)
+        self.select(0)
+
+    def _avatar_features(self, app):
+        if self.character is None:
+            return None
+        from analysis.avatar import AvatarFeatures
+
+        try:
+            presets = {n: app.provider.preset(n) for n in app.provider.presets()}
+        except Exception as exc:
+            log.info("no presets for the avatar's range: %s", exc)
+            presets = {}
+        try:
+            return AvatarFeatures(self.character, presets)
+        except (ValueError, KeyError, IndexError) as exc:
+            log.warning("%s cannot be measured (%s)", self.character.id, exc)
+            return None
+
+    # --- layout ---------------------------------------------------------------------------
+    def build(self) -> None:
+        self.ui.widgets.clear()
+        w, h = self.size
+        m = self.px(16)
+        b = self.px(72)
+        bar = b + 2 * m
+        self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
+        self.sound_button = self.button(
+            pygame.Rect(w - m - b, m, b, b), self._sound_icon(), self.toggle_sound, name="sound"
+        )
+        self.target_buttons = []
+        n = len(self.targets)
+        if n:
+            tb = min(b, max(64, (w - 4 * (b + m)) // n - m // 2))
+            total = n * tb + (n - 1) * (m // 2)
+            x0 = (w - total) // 2
+            for i, (name, _pose) in enumerate(self.targets):
+                r = pygame.Rect(x0 + i * (tb + m // 2), m + (b - tb) // 2, tb, tb)
+                ic = f"face_{name}" if not name.startswith("timeline:") else "film"
+                self.target_buttons.append(
+                    self.button(
+                        r,
+                        ic,
+                        lambda i=i: self.select(i),
+                        name=f"target_{name}",
+                        icon_scale=0.8,
+                        radius=tb // 2,
+                        sound="preset",
+                    )
+                )
+        top = bar
+        avail_h = h - top - m
+        self.avatar_rect = pygame.Rect(m, top, int(w * 0.5) - m, avail_h)
+        if self.view is not None:
+            self.view.resize(self.avatar_rect.size)
+        cx = self.avatar_rect.right + 2 * m
+        cw = w - m - cx
+        pw = min(cw, self.px(360))
+        ph = pw * 3 // 4
+        self.preview_rect = pygame.Rect(cx + (cw - pw) // 2, top, pw, ph)
+        mh = self.px(200)
+        self.meter_rect = pygame.Rect(cx + self.px(8), self.preview_rect.bottom + m + self.px(8),
+                                      cw - self.px(16), mh - self.px(16))  # fmt: skip
+        hint_top = self.meter_rect.bottom + m + self.px(8)
+        self.hint_rect = pygame.Rect(cx, hint_top, cw, h - m - hint_top)
+        nb = min(b, self.hint_rect.h - self.px(16))
+        self.next_button = self.button(
+            pygame.Rect(self.hint_rect.right - nb - self.px(8),
+                        self.hint_rect.centery - nb // 2, nb, nb),
+            "next",
+            self.next_target,
+            name="next",
+            fill=theme.GREEN_SOFT,
+        )  # fmt: skip
+        self.skip_button = self.button(
+            pygame.Rect(self.hint_rect.right - nb - self.px(8),
+                        self.hint_rect.centery - nb // 2, nb, nb),
+            "next",
+            self.skip_calibration,
+            name="skip_calibration",
+        )  # fmt: skip
+        if hasattr(self, "meter"):
+            self.meter.rect = pygame.Rect(self.meter_rect)
+        self._sync()
+
+    def _sound_icon(self) -> str:
+        return "sound_on" if self.app.sounds.enabled else "sound_off"
+
+    def toggle_sound(self) -> None:
+        self.app.set_sound(not self.app.sounds.enabled)
+        self.sound_button.icon_name = self._sound_icon()
+
+    def _sync(self) -> None:
+        for i, btn in enumerate(getattr(self, "target_buttons", [])):
+            btn.toggled = i == self.index
+        calibrating = self.stage == "calibrate"
+        self.skip_button.visible = calibrating
+        self.next_button.visible = not calibrating and len(self.targets) > 1
+        self.next_button.toggled = self.celebrate > 0 or (
+            self.attempt is not None and self.attempt.time_to_success is not None
+        )
+
+    # --- targets and attempts -------------------------------------------------------------
+    @property
+    def target_name(self) -> str:
+        return self.targets[self.index][0] if self.targets else ""
+
+    def select(self, i: int) -> None:
+        if not self.targets:
+            return
+        self.index = int(i) % len(self.targets)
+        name, pose = self.targets[self.index]
+        if self.character is not None:
+            from engine.solve import solve
+
+            self._joints = solve(self.character.rig, fit_pose(self.character.rig, pose))
+        if self.features is not None and self._joints is not None:
+            target = self.features.target_joints(self._joints, name)
+            self.worker.control(lambda a: a.set_target(target))
+        self._end_attempt("abandoned")
+        self.attempt = AttemptLog(self.app, "mirror", name, PRESET_EMOTION.get(name)).begin(
+            self.app.time
+        )
+        self.hold = 0.0
+        self.celebrate = 0.0
+        self._sync()
+
+    def next_target(self) -> None:
+        self.select(self.index + 1)
+
+    def skip_calibration(self) -> None:
+        def stop(a):
+            a._calibration = None  # the prior neutral stays
+
+        self.worker.control(stop)
+        self.calibrated = True
+        self.app.event_log.record("calibration_skipped", mode="mirror")
+        self._sync()
+
+    def _end_attempt(self, status: str) -> None:
+        if self.attempt is not None and not self.attempt.ended:
+            self.attempt.end(
+                self.app.time, status if self.attempt.time_to_success is None else "done"
+            )
+
+    # --- lifecycle ------------------------------------------------------------------------
+    def leave(self) -> None:
+        if self not in self.app.scenes:  # removed (not merely covered by an overlay)
+            self.close()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._end_attempt("abandoned")
+        self.worker.close()
+
+    def back(self) -> None:
+        self.app.pop()
+
+    def pointer(self, ev: Pointer) -> None:
+        self.ui.pointer(ev)
+
+    # --- state ----------------------------------------------------------------------------
+    @property
+    def stage(self) -> str:
+        """camera | starting | calibrate | play | celebrate (what the child sees now)."""
+        if self.worker.failed is not None:
+            return "unavailable"
+        if not source_ok(self.worker.state):
+            return "camera"
+        if self.result is None:
+            return "starting"
+        if not self.calibrated:
+            return "calibrate"
+        if self.celebrate > 0:
+            return "celebrate"
+        return "play"
+
+    def update(self, dt: float) -> None:
+        super().update(dt)
+        if not self.worker.threaded:
+            self.worker.pump(self.app.time)
+        state = self.worker.state
+        if state is not self._camera_state:
+            self._camera_state = state
+            self.app.event_log.record("camera_state", mode="mirror", state=state.value)
+        seq, _frame, result = self.worker.latest()
+        fresh = seq != self._seen
+        self._seen = seq
+        if result is not None:
+            self.result = result
+        if fresh and result is not None:
+            self._on_result(result)
+        if self.stage in ("play", "celebrate"):
+            self._hold(dt)
+        stage = self.stage
+        if stage in ("play", "celebrate") and self.score is not None:
+            self.meter.set_scores(self.score.areas, self.score.overall)
+        elif not (
+            stage in ("play", "celebrate") and self.attempt is not None and self.attempt.ended
+        ):
+            self.meter.wait("")  # nothing to measure: the bars rest, never a low score
+        self.meter.update(dt)
+        if self.celebrate > 0:
+            self.celebrate = max(0.0, self.celebrate - dt)
+            for s in self.stars:
+                s[1] -= s[2] * dt
+                s[3] += dt
+            self.stars = [s for s in self.stars if s[3] < CELEBRATE_S]
+        self._sync()
+
+    def _on_result(self, result) -> None:
+        if not self.calibrated:
+            if result.calibration is None and result.gate.value == "ok":
+                self.calibrated = True
+                self.app.event_log.record("calibrated", mode="mirror", frames=CALIBRATION_FRAMES)
+                self.app.sounds.play("soft")
+            else:
+                self.score = None
+                return
+        if result.gate.value != "ok" or result.score is None:
+            self.score = None
+            return
+        self.score = result.score
+        if self.attempt is not None:
+            self.attempt.score(self.app.time, result.score)
+
+    def _hold(self, dt: float) -> None:
+        good = (
+            self.score is not None
+            and self.result is not None
+            and self.result.gate.value == "ok"
+            and self.score.overall >= self.threshold
+        )
+        self.hold = self.hold + dt if good else 0.0
+        done = self.attempt is not None and self.attempt.time_to_success is not None
+        if good and not done and self.hold >= HOLD_S and self.attempt is not None:
+            self.attempt.score(self.app.time, self.score, force=True)
+            self.attempt.success(self.app.time)
+            self.attempt.end(self.app.time)
+            self.start_celebration()
+
+    def start_celebration(self) -> None:
+        self.celebrate = CELEBRATE_S
+        self.app.sounds.play("save")
+        rng = np.random.default_rng(self.index)
+        r = self.avatar_rect
+        self.stars = [
+            [
+                r.x + r.w * float(rng.uniform(0.08, 0.92)),
+                r.bottom - r.h * float(rng.uniform(0.0, 0.25)),
+                float(rng.uniform(60, 140)) * self.s,
+                -float(rng.uniform(0.0, 0.8)),
+                float(rng.uniform(26, 46)) * self.s,
+            ]
+            for _ in range(14)
+        ]
+
+    # --- texts ----------------------------------------------------------------------------
+    def status_text(self) -> str:
+        stage = self.stage
+        if stage == "unavailable":
+            return _("Face tracking is not available on this computer.")
+        if stage == "camera":
+            return camera_message(self.worker.state)
+        if stage == "starting":
+            return _("Getting ready...")
+        r = self.result
+        if r is not None and r.gate.value != "ok":
+            return face_message(r.gate)
+        if stage == "calibrate":
+            return _("Make a calm face")
+        if stage == "celebrate" or (self.attempt is not None and self.attempt.time_to_success):
+            return _("You did it!")
+        if self.score is None:
+            return _("Copy the face!")
+        if self.score.overall >= self.threshold:
+            return _("Great! Hold it...")
+        text = hint_text(self.score.hint)
+        return text or _("Copy the face!")
+
+    # --- drawing --------------------------------------------------------------------------
+    def draw(self, surface) -> None:
+        self.draw_background(surface)
+        ar = self.avatar_rect
+        glow = self.stage == "celebrate"
+        theme.rounded(surface, ar.inflate(8, 8), theme.GLOW if glow else theme.PANEL_EDGE, 26)
+        theme.rounded(surface, ar, theme.AVATAR_BG, 22)
+        if self.view is not None and self._joints is not None:
+            surface.blit(self.view.surface(self._joints), ar)
+        else:
+            draw_card(surface, ar.inflate(-40, -200), _("No characters to play with."), "face")
+        self._draw_preview(surface)
+        self.meter.draw(surface)
+        self._draw_hint(surface)
+        self.ui.draw(surface)
+        for x, y, _speed, phase, size in self.stars:
+            if phase < 0:
+                continue
+            alpha = int(255 * max(0.0, min(1.0, phase / 0.4, (CELEBRATE_S - phase) / 0.8)))
+            img = icon("star", int(size), (246, 196, 92)).copy()
+            img.set_alpha(alpha)
+            dx = math.sin(phase * 2.0 + x) * 10 * self.s
+            surface.blit(img, img.get_rect(center=(x + dx, y)))
+
+    def _draw_preview(self, surface) -> None:
+        pr = self.preview_rect
+        theme.rounded(surface, pr.inflate(8, 8), theme.PANEL_EDGE, 20)
+        seq, frame, _result = self.worker.latest()
+        stage = self.stage
+        if stage in ("camera", "unavailable") or frame is None:
+            icon_name = "camera" if stage != "unavailable" else "face"
+            draw_card(surface, pr, self.status_text(), icon_name, self.s)
+            return
+        if seq != self._preview_seq or self._preview is None:
+            self._preview = frame_surface(frame, pr.size, mirrored=True)
+            self._preview_seq = seq
+        surface.blit(self._preview, pr)
+        r = self.result
+        if r is not None and r.gate.value != "ok":
+            veil = pygame.Surface(pr.size, pygame.SRCALPHA)
+            veil.fill((251, 249, 243, 150))
+            surface.blit(veil, pr)
+            img = icon("person", self.px(84), theme.ACCENT)
+            surface.blit(img, img.get_rect(center=(pr.centerx, pr.centery - self.px(24))))
+            draw_wrapped(surface, face_message(r.gate), pr.inflate(-24, 0),
+                         pr.centery + self.px(48), self.s, 28)  # fmt: skip
+
+    def _draw_hint(self, surface) -> None:
+        hr = self.hint_rect
+        theme.rounded(surface, hr, theme.PANEL, 22, border=2, shadow=True)
+        stage = self.stage
+        done = stage == "celebrate" or (
+            self.attempt is not None and self.attempt.time_to_success is not None
+        )
+        ic = "star" if done else ("face_neutral" if stage == "calibrate" else "face")
+        isz = min(hr.h - self.px(20), self.px(64))
+        col = (246, 196, 92) if done else theme.ACCENT
+        img = icon(ic, isz, col)
+        surface.blit(img, img.get_rect(midleft=(hr.x + self.px(14), hr.centery)))
+        right = hr.right - (self.next_button.rect.w + self.px(20))
+        text_rect = pygame.Rect(
+            hr.x + isz + self.px(24), hr.y, right - hr.x - isz - self.px(24), hr.h
+        )
+        draw_wrapped(surface, self.status_text(), text_rect, hr.centery, self.s, 32)
+        if stage == "calibrate" and self.result is not None:
+            prog = self.result.calibration or 0.0
+            bar = pygame.Rect(text_rect.x, hr.bottom - self.px(16), text_rect.w, self.px(8))
+            theme.rounded(surface, bar, (222, 232, 230), 4)
+            if prog > 0:
+                theme.rounded(surface, pygame.Rect(bar.x, bar.y, int(bar.w * prog), bar.h),
+                              theme.ACCENT, 4)  # fmt: skip
