@@ -170,10 +170,12 @@ class Analyzer:
         return None if frame is None else self.process(frame, t)
 
     def process(self, frame: np.ndarray, t: float | None = None) -> FrameResult:
-        """Analyze one BGR frame (H, W, 3) uint8 taken at time ``t`` seconds."""
+        """Analyze one BGR (H, W, 3) or grey (H, W) uint8 frame taken at time ``t`` seconds."""
         self._frames += 1
         t = float(self._frames / self._fps_guess if t is None else t)
-        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
+        if frame.ndim == 2:
+            frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
         face = self.tracker.update(frame, grey)
         if face is None:
             self._feature_filter.reset()
@@ -189,9 +191,7 @@ class Analyzer:
                 pose = HeadPose(float(yaw), float(pitch), float(roll))
         emotions = None
         if self.classifier is not None:
-            emotions = self.classifier.classify(
-                frame if frame.ndim == 3 else cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR), face.box
-            )
+            emotions = self.classifier.classify(frame, face.box)
         if not self.limits.allows(pose):
             return FrameResult(Gate.LOOK_AT_CAMERA, t, face, pose, raw, None, emotions,
                                calibration=self._progress())  # fmt: skip
