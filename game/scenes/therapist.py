@@ -95,6 +95,36 @@ class TherapistScene(UIScene):
     def storage(self):
         return getattr(self.app, "storage", None)
 
+    def unavailable(self, exc: Exception) -> None:
+        log.warning("%s: %s", self.name, exc)
+        self.status = _("The database cannot be reached right now; nothing was changed.")
+
+    def guarded(self, fn):
+        """``fn`` with database failures turned into a calm status line (never a crash)."""
+        from game.storage import StorageError
+
+        def call(*args, **kwargs):
+            try:
+                return fn(*args, **kwargs)
+            except StorageError as exc:
+                self.unavailable(exc)
+                return None
+
+        return call
+
+    def button(self, rect, icon_name, on_tap=None, label="", **kw):
+        return super().button(
+            rect, icon_name, self.guarded(on_tap) if on_tap else None, label, **kw
+        )
+
+    def layout(self, size) -> None:
+        from game.storage import StorageError
+
+        try:
+            super().layout(size)
+        except StorageError as exc:
+            self.unavailable(exc)
+
     def top_bar(self) -> None:
         m, b = self.px(20), self.px(72)
         self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")

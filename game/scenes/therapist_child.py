@@ -3,6 +3,8 @@ archive, delete (which first says exactly what will be removed)."""
 
 from __future__ import annotations
 
+import logging
+
 import pygame
 
 from game import i18n
@@ -10,6 +12,8 @@ from game.i18n import _, ngettext
 from game.scenes.base import Overlay
 from game.scenes.therapist import TherapistScene
 from game.widgets import theme
+
+log = logging.getLogger(__name__)
 
 
 class ChildProfileScene(TherapistScene):
@@ -213,8 +217,14 @@ class DeleteChildScene(Overlay):
 
     def confirm(self) -> None:
         from game.scenes.therapist_report import delete_exports
+        from game.storage import StorageError
 
-        self.app.storage.delete_child(self.child_id)
+        try:
+            self.app.storage.delete_child(self.child_id)
+        except StorageError as exc:
+            log.warning("delete failed: %s", exc)
+            self.app.pop()  # nothing was deleted (one transaction); the profile stays
+            return
         delete_exports(self.app, self.child_id)
         runner = self.app.state.get("therapist_session")
         if runner is not None and runner.child.id == self.child_id:

@@ -32,16 +32,13 @@ class SessionSetupScene(TherapistScene):
 
     def __init__(self, app, child_id: int) -> None:
         self.child_id = child_id
+        self.child = app.storage.child(child_id)  # read once, not at every frame
         last = app.storage.sessions(child_id)
         base = last[-1].config if last else SessionConfig()
         self.values = base.to_dict()
         self.values["sound"] = app.sounds.enabled
         self.sliders: dict[str, Slider] = {}
         super().__init__(app)
-
-    @property
-    def child(self):
-        return self.storage.child(self.child_id)
 
     def heading(self) -> str:
         return _("New session for {name}").format(name=self.child.display_name)
@@ -147,7 +144,7 @@ class SessionSetupScene(TherapistScene):
         old = self.app.state.get("therapist_session")
         if old is not None and not old.ended:
             old.end()
-        child = self.child
+        child = self.child = self.storage.child(self.child_id)
         log = getattr(self.app.event_log, "bind", None) and self.app.event_log
         runner = SessionRunner.start(
             self.storage,

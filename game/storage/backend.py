@@ -231,20 +231,34 @@ class PostgresBackend(Backend):
         self.description = redact_url(url)
         self._lock = threading.RLock()
         self._psycopg = psycopg
-        try:
-            self._con = psycopg.connect(
-                url, autocommit=True, connect_timeout=max(1, int(connect_timeout))
-            )
-        except psycopg.Error as exc:
-            raise StorageUnavailable(
-                f"cannot reach the database {self.description}: {str(exc).strip()}"
-            ) from exc
-        self._tx = None
+        self._timeout = max(1, int(connect_timeout))
+        self._con = None
+        self._shut = False
+        self._connect()
         self.schema = self.execute("SELECT current_schema()")[0][0]
         if self.schema is None:
             raise StorageError(
                 f"{self.description}: no schema to create tables in (check search_path)"
             )
+
+    def _connect(self) -> None:
+        try:
+            self._con = self._psycopg.connect(
+                self.url, autocommit=True, connect_timeout=self._timeout
+            )
+        except self._psycopg.Error as exc:
+            raise StorageUnavailable(
+                f"cannot reach the database {self.description}: {str(exc).strip()}"
+            ) from exc
+
+    def _ensure(self) -> None:
+        """Reconnect after the server or the network dropped the connection (the statement
+        that met the broken connection failed with StorageUnavailable; this is the next one)."""
+        if self._shut:
+            raise StorageError(f"{self.description}: the storage was closed")
+        if self._con is None or self._con.closed or self._con.broken:
+            log.warning("%s: connection lost, reconnecting", self.description)
+            self._connect()
 
     @staticmethod
     def _sql(sql: str) -> str:
@@ -252,6 +266,7 @@ class PostgresBackend(Backend):
 
     def execute(self, sql: str, params: Sequence[Any] = ()) -> list[tuple]:
         with self._lock:
+            self._ensure()
             try:
                 cur = self._con.execute(self._sql(sql), tuple(params))
             except self._psycopg.OperationalError as exc:
@@ -262,12 +277,17 @@ class PostgresBackend(Backend):
 
     def executemany(self, sql: str, rows: Sequence[Sequence[Any]]) -> None:
         with self._lock:
-            with self._con.cursor() as cur:
-                cur.executemany(self._sql(sql), [tuple(r) for r in rows])
+            self._ensure()
+            try:
+                with self._con.cursor() as cur:
+                    cur.executemany(self._sql(sql), [tuple(r) for r in rows])
+            except self._psycopg.OperationalError as exc:
+                raise StorageUnavailable(f"{self.description}: {str(exc).strip()}") from exc
 
     @contextlib.contextmanager
     def transaction(self) -> Iterator[None]:
         with self._lock:
+            self._ensure()
             try:
                 with self._con.transaction():
                     yield
@@ -319,4 +339,5 @@ class PostgresBackend(Backend):
 
     def close(self) -> None:
         with self._lock:
+            self._shut = True
             self._con.close()

@@ -73,14 +73,21 @@ class SessionRunner:
 
     def begin_attempt(
         self, mode: str, emotion: str | None = None, target_pose: str | None = None
-    ) -> Attempt:
+    ) -> Attempt | None:
+        """Start an attempt; None (and a warning) when the database cannot be written: the
+        child plays on, that attempt is simply not recorded."""
         if self.attempt is not None:
             self.end_attempt(status="abandoned")
         if self.event_log is not None:
             self.event_log.flush()
-        self.attempt = self.storage.start_attempt(
-            self.session.id, mode, emotion, target_pose, now=self.clock()
-        )
+        try:
+            self.attempt = self.storage.start_attempt(
+                self.session.id, mode, emotion, target_pose, now=self.clock()
+            )
+        except StorageError as exc:
+            log.warning("attempt not recorded: %s", exc)
+            self.attempt = None
+            return None
         self._scores = []
         self._matched_at = None
         if self.event_log is not None:
@@ -145,4 +152,8 @@ class SessionRunner:
             self.event_log.flush()
             self.event_log.bind(child_id=None, session_id=None, attempt_id=None)
         self.ended = True
-        return self.storage.end_session(self.session.id, now=self.clock())
+        try:
+            return self.storage.end_session(self.session.id, now=self.clock())
+        except StorageError as exc:
+            log.warning("session end not recorded: %s", exc)
+            return self.session

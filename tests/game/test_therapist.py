@@ -289,3 +289,29 @@ def test_before_a_pin_is_set_the_game_settings_pin_opens_the_area(env):
         tap(app, f"pin_{d}")
     tap(app, "pin_ok")
     assert isinstance(app.top, TherapistHomeScene)
+
+
+def test_database_failures_in_the_area_are_a_calm_message(env, monkeypatch):
+    from game.storage import StorageUnavailable
+
+    app = env
+    c = app.storage.create_child("Tó")
+    app.open_therapist_area()
+
+    def down(*a, **k):
+        raise StorageUnavailable("server went away")
+
+    monkeypatch.setattr(app.storage, "children", down)
+    tap(app, "show_archived")  # rebuilds the list: the database fails
+    assert "cannot be reached" in app.top.status
+    monkeypatch.undo()
+    app.top.build()
+    tap(app, f"child_{c.id}")
+    monkeypatch.setattr(app.storage, "archive_child", down)
+    tap(app, "archive")
+    assert "cannot be reached" in app.top.status and not app.storage.child(c.id).archived
+    monkeypatch.setattr(app.storage, "delete_child", down)
+    tap(app, "delete")
+    tap(app, "confirm_delete")
+    assert isinstance(app.top, ChildProfileScene) and app.storage.child(c.id)
+    app.step(1 / 30)  # draws without raising

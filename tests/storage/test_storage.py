@@ -349,3 +349,21 @@ def test_grown_up_taps_never_count_as_the_childs_effort(db):
     assert done.clicks == 1
     pin_tap = db.events(kinds=["tap"])[-1]
     assert pin_tap.data == {"scene": "pin_pad"}  # no position: it would give the PIN away
+
+
+def test_a_dropped_server_connection_fails_once_then_reconnects(pg_url):
+    import psycopg
+
+    from game.storage import StorageUnavailable
+
+    with open_storage(pg_url) as db:
+        db.create_child("Pia")
+        pid = db.backend.execute("SELECT pg_backend_pid()")[0][0]
+        with psycopg.connect(pg_url, autocommit=True) as admin:
+            admin.execute("SELECT pg_terminate_backend(%s)", (pid,))
+        with pytest.raises(StorageUnavailable):
+            db.children()
+        assert [c.display_name for c in db.children()] == ["Pia"]  # a new connection
+        assert db.backend.execute("SELECT pg_backend_pid()")[0][0] != pid
+    with pytest.raises(Exception, match="closed"):
+        db.children()  # closed on purpose: no silent reconnect
