@@ -11,13 +11,16 @@
 - ``render.frame_ms_100k_msaa4`` / ``render.floor_ms_100k_msaa4``: the same with 4x MSAA (the
   main figures use ``samples=0``, the interactive setting on llvmpipe).
 - ``render.triangles_*``: the actual triangle counts of the meshes measured.
-Meshes are made by subdividing a shipped character (engine.render.synthetic.scaled_character);
-until content/ ships characters, the synthetic test face.
+Meshes are made by subdividing the smallest shipped character
+(engine.render.synthetic.scaled_character); a target below its size (10k) regenerates it from
+its character.json with a coarser generator grid first. Until content/ ships characters, the
+synthetic test face.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import time
 
 import numpy as np
@@ -40,7 +43,7 @@ def base_character():
     try:
         from content import list_characters, load_character
 
-        chars = [load_character(c) for c in list_characters()]
+        chars = [load_character(c.id) for c in list_characters() if c.shipped]
         if chars:
             return min(chars, key=lambda c: len(c.mesh.faces))
     except Exception as exc:  # content not built yet (or broken): still measure the renderer
@@ -48,6 +51,58 @@ def base_character():
     from engine.render.synthetic import synthetic_face
 
     return synthetic_face(subdivisions=4)
+
+
+def _regenerated(character, scale: float):
+    """The same character.json with the generator's grid resolution scaled by ``scale``,
+    loaded from a temp folder."""
+    import json
+    import tempfile
+    from pathlib import Path
+
+    from content import load_character
+    from content.face import FaceParams
+
+    manifest = json.loads((Path(character.source) / "character.json").read_text())
+    params = manifest["generator"]["params"]
+    defaults = FaceParams()
+    for key in ("skin_cols", "skin_rows", "hair_cols", "hair_rows"):
+        params[key] = max(12, int(round(params.get(key, getattr(defaults, key)) * scale)))
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp) / character.id
+        folder.mkdir()
+        (folder / "character.json").write_text(json.dumps(manifest))
+        return load_character(folder)
+
+
+def coarser(character, triangles: int):
+    """A shipped (generated) character with at most ``triangles`` triangles: regenerated with a
+    coarser grid (eyes, teeth and brows keep their own fixed resolution, so the count is
+    fitted as fixed + variable·scale²). None if the character is not generated."""
+    try:
+        full = len(character.mesh.faces)
+        probe = _regenerated(character, 0.5)
+        variable = (full - len(probe.mesh.faces)) / 0.75
+        fixed = full - variable
+        if fixed >= triangles or variable <= 0:
+            return None
+        scale = float(np.sqrt(max(triangles - fixed, 1.0) / variable)) * 0.97
+        small = _regenerated(character, scale)
+        return small if len(small.mesh.faces) <= triangles else None
+    except Exception as exc:  # not a generated character, or an older generator
+        log.warning("could not make a coarser %s (%s)", character.id, exc)
+        return None
+
+
+def at_triangles(base, triangles: int):
+    """``base`` with about ``triangles`` triangles: subdivided, or regenerated coarser."""
+    from engine.render.synthetic import scaled_character
+
+    if len(base.mesh.faces) > triangles * 1.05:
+        small = coarser(base, triangles)
+        if small is not None and len(small.mesh.faces) <= triangles:
+            return scaled_character(small, triangles)
+    return scaled_character(base, triangles)
 
 
 def stroke_frames(character, region: str = "mouth_lower", frames: int = FRAMES):
@@ -74,14 +129,33 @@ def stroke_frames(character, region: str = "mouth_lower", frames: int = FRAMES):
 
 
 def measure(renderer, character, camera, frames: int = FRAMES) -> tuple[float, float]:
-    """(frame_ms, floor_ms) for a renderer already holding ``character``."""
+    """(frame_ms, floor_ms) for a renderer already holding ``character``: medians over
+    ``frames`` of each, interleaved (floor, frame, floor, …) so that load from other processes
+    on the machine hits both alike."""
     from engine.pose import Pose
 
     next_joints = stroke_frames(character)
     pose = Pose()
-    floor = median_ms(lambda: renderer.render(None, camera), repeat=frames, warmup=3)
-    frame = median_ms(lambda: renderer.render(next_joints(pose), camera), repeat=frames, warmup=3)
-    return frame, floor
+
+    def floor():
+        renderer.render(None, camera)
+
+    def frame():
+        renderer.render(next_joints(pose), camera)
+
+    for _ in range(3):
+        floor()
+        frame()
+    times: dict[str, list[float]] = {"floor": [], "frame": []}
+    for _ in range(frames):
+        for name, fn in (("floor", floor), ("frame", frame)):
+            t0 = time.perf_counter()
+            fn()
+            times[name].append((time.perf_counter() - t0) * 1000.0)
+    return (
+        round(float(np.median(times["frame"])), 3),
+        round(float(np.median(times["floor"])), 3),
+    )
 
 
 def _details(ctx, character, camera) -> dict[str, float | str]:
@@ -108,16 +182,19 @@ def _details(ctx, character, camera) -> dict[str, float | str]:
 def run() -> dict[str, float | str]:
     from engine.camera import front
     from engine.render import Renderer, create_offscreen_context
-    from engine.render.synthetic import scaled_character
 
     ctx = create_offscreen_context()
     base = base_character()
     base.rig.warm()
-    figures: dict[str, float | str] = {"render.character": base.id, "render.samples": SAMPLES}
+    figures: dict[str, float | str] = {
+        "render.character": base.id,
+        "render.samples": SAMPLES,
+        "render.load_avg_1min": round(os.getloadavg()[0], 2),
+    }
     renderer = None
     for label, target in TARGETS.items():
         t0 = time.perf_counter()
-        character = scaled_character(base, target)
+        character = at_triangles(base, target)
         log.info(
             "scaled %s to %d triangles in %.1f s",
             base.id,

@@ -172,17 +172,28 @@ def _midpoint_split(vertices, faces, parts, weights: scipy.sparse.csr_matrix, ch
     new_weights = scipy.sparse.vstack([weights, (weights[a] + weights[b]) * 0.5]).tocsr()
     x, y, z = sel[:, 0], sel[:, 1], sel[:, 2]
     ab, bc, ca = inverse[:, 0], inverse[:, 1], inverse[:, 2]
-    split = np.concatenate(
+    # the 4 children take their parent's place in the face order: consecutive triangles keep
+    # sharing vertices (llvmpipe shades the unique vertices of each chunk of the index list,
+    # so a scattered order costs up to 3x in the vertex stage)
+    children = np.stack(
         [
             np.column_stack([x, ab, ca]),
             np.column_stack([ab, y, bc]),
             np.column_stack([ca, bc, z]),
             np.column_stack([ab, bc, ca]),
-        ]
-    )
+        ],
+        axis=1,
+    )  # (n, 4, 3)
+    count = np.ones(len(faces), np.int64)
+    count[chosen] = 4
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    out = np.empty((int(count.sum()), 3), np.int64)
     keep = np.ones(len(faces), bool)
     keep[chosen] = False
-    return new_vertices, np.vstack([faces[keep], split]), new_parts, new_weights
+    out[start[keep]] = faces[keep]
+    slots = start[chosen][:, None] + np.arange(4)[None, :]
+    out[slots.ravel()] = children.reshape(-1, 3)
+    return new_vertices, out, new_parts, new_weights
 
 
 def scaled_character(character: Character, triangles: int) -> Character:
