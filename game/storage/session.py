@@ -111,16 +111,24 @@ class SessionRunner:
             self._matched_at = t
         return self._matched_at is not None
 
-    def end_attempt(self, success: bool | None = None, status: str = "done") -> Attempt | None:
+    def end_attempt(
+        self,
+        success: bool | None = None,
+        status: str = "done",
+        time_to_success: float | None = None,
+    ) -> Attempt | None:
         """Finish the attempt in progress. ``success`` defaults to "a score reached the
-        difficulty" (build mode without scores: pass it explicitly)."""
+        difficulty" (build mode without scores: pass it explicitly). ``time_to_success``:
+        the game's own measure when it has one (else the first recorded matching score's
+        time, else the attempt's duration)."""
         if self.attempt is None:
             return None
         if self.event_log is not None:
             self.event_log.flush()
         matched = self._matched_at is not None
         ok = matched if success is None else bool(success)
-        tts = self._matched_at if (ok and matched) else None
+        tts = time_to_success if time_to_success is not None else self._matched_at
+        tts = tts if ok else None
         try:
             done = self.storage.finish_attempt(
                 self.attempt.id,
