@@ -32,6 +32,10 @@ bench: venv
 screenshots: venv
 	SDL_VIDEODRIVER=offscreen $(BIN)/buildaface play --screenshots docs/screenshots
 
+# every shipped character x every preset pose, rendered offscreen (docs/rendering.md)
+contact-sheet: venv
+	$(BIN)/buildaface contact-sheet --out docs/contact_sheet.png
+
 venv: system $(STAMP)
 
 $(STAMP): pyproject.toml
