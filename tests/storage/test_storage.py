@@ -367,3 +367,35 @@ def test_a_dropped_server_connection_fails_once_then_reconnects(pg_url):
         assert db.backend.execute("SELECT pg_backend_pid()")[0][0] != pid
     with pytest.raises(Exception, match="closed"):
         db.children()  # closed on purpose: no silent reconnect
+
+
+def test_session_runner_attempts(db):
+    from game.storage.session import SessionRunner
+
+    t = [100.0]
+    child = db.create_child("Quim")
+    log = StorageEventLog(db, clock=lambda: t[0])
+    run = SessionRunner.start(db, child, SessionConfig(difficulty=70), log, lambda: t[0])
+    run.begin_attempt("mirror", "sad")
+    for score in (50.0, 71.0, 60.0):
+        t[0] += 2.0
+        run.score(score)
+    a = run.end_attempt()
+    assert a.success and a.time_to_success == pytest.approx(4.0) and a.best_score == 71.0
+    run.begin_attempt("mirror", "happy")
+    t[0] += 9.0
+    b = run.end_attempt(success=True, time_to_success=2.5)  # the game's own measure
+    assert b.time_to_success == 2.5
+    run.begin_attempt("build", "happy")
+    run.begin_attempt("build", "sad")  # the previous one is closed as abandoned
+    assert [x.status for x in db.attempts(child_id=child.id)] == [
+        "done",
+        "done",
+        "abandoned",
+        "in_progress",
+    ]
+    run.end()
+    assert db.attempts(child_id=child.id)[-1].status == "abandoned"
+    assert db.session(run.session.id).ended_at == t[0]
+    kinds = [e.kind for e in db.events(session_id=run.session.id)]
+    assert kinds[0] == "session_start" and kinds[-1] == "session_end"
