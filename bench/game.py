@@ -95,15 +95,130 @@ def startup_s(repeat: int = 3) -> float:
     return round(best[len(best) // 2], 3) if best else float("nan")
 
 
+def _compare_one(mode: str, frames: int = 40) -> float:
+    """Median ms per frame of the avatar (698×442, re-posed every frame) composited with a
+    full-window UI layer: ``offscreen`` (render, read back, blit, as the game does) or
+    ``window`` (render into a pygame OPENGL window, UI uploaded as a texture)."""
+    import numpy as np
+    import pygame
+
+    from engine import camera as cam
+    from game.avatar_view import rgba_to_surface
+
+    provider = _provider()
+    if provider is None:
+        import content
+
+        ch = content.load_character(content.list_characters()[0].id)
+    else:
+        ch = next(iter(provider.chars.values()))
+    w, h, aw, ah = 1280, 720, 698, 442
+    camera = cam.orbit(*cam.framing(ch.mesh.bounds), 0, 0, aw, ah)
+    rows = ch.rig.region_joints[ch.rig.regions[-1].name]
+
+    def joints(i):
+        j = ch.rig.neutral.copy()
+        j[rows, 1] += 0.05 * np.sin(i / 5)
+        return j
+
+    pygame.init()
+    ui = pygame.Surface((w, h), pygame.SRCALPHA)
+    times = []
+    if mode == "offscreen":
+        from engine.render import Renderer, create_offscreen_context
+
+        screen = pygame.display.set_mode((w, h))
+        r = Renderer(create_offscreen_context(), ch, size=(aw, ah))
+        for i in range(frames):
+            t = time.perf_counter()
+            img = r.render(joints(i), camera, background=(0, 0, 0, 0))
+            screen.fill((200, 220, 230))
+            screen.blit(rgba_to_surface(img), (12, 96))
+            screen.blit(ui, (0, 0))
+            pygame.display.flip()
+            times.append((time.perf_counter() - t) * 1000)
+    else:
+        import moderngl
+
+        from engine.render import Renderer
+
+        pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, 3)
+        pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)
+        pygame.display.gl_set_attribute(
+            pygame.GL_CONTEXT_PROFILE_MASK, pygame.GL_CONTEXT_PROFILE_CORE
+        )
+        pygame.display.set_mode((w, h), pygame.OPENGL | pygame.DOUBLEBUF)
+        ctx = moderngl.create_context()
+        r = Renderer(ctx, ch, size=(aw, ah))
+        tex = ctx.texture((w, h), 4)
+        prog = ctx.program(
+            vertex_shader="#version 330\nin vec2 p; out vec2 uv; void main() {"
+            " uv = vec2((p.x + 1) / 2, (1 - p.y) / 2); gl_Position = vec4(p, 0, 1); }",
+            fragment_shader="#version 330\nuniform sampler2D t; in vec2 uv; out vec4 c;"
+            " void main() { c = texture(t, uv); }",
+        )
+        vbo = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32).tobytes())
+        vao = ctx.vertex_array(prog, [(vbo, "2f", "p")])
+        for i in range(frames):
+            t = time.perf_counter()
+            ctx.screen.use()
+            ctx.clear(0.78, 0.86, 0.9, 1.0)
+            r.draw(
+                joints(i),
+                camera,
+                background=None,
+                framebuffer=ctx.screen,
+                viewport=(12, h - 96 - ah, aw, ah),
+            )
+            tex.write(pygame.image.tobytes(ui, "RGBA"))
+            ctx.enable(moderngl.BLEND)
+            ctx.disable(moderngl.DEPTH_TEST)
+            tex.use(0)
+            vao.render(moderngl.TRIANGLE_STRIP)
+            pygame.display.flip()
+            times.append((time.perf_counter() - t) * 1000)
+    pygame.quit()
+    times = sorted(times[5:])
+    return round(times[len(times) // 2], 2)
+
+
+def compare_gl(repeat: int = 2) -> dict[str, float]:
+    """Both avatar paths, each in its own process (a window's GL mode is per process)."""
+    out = {}
+    for mode in ("offscreen", "window"):
+        vals = []
+        for _ in range(repeat):
+            res = subprocess.run(
+                [sys.executable, "-m", "bench.game", "--compare", mode],
+                capture_output=True,
+                text=True,
+                timeout=120,
+                env=dict(
+                    os.environ, SDL_VIDEODRIVER=os.environ.get("SDL_VIDEODRIVER", "offscreen")
+                ),
+            )
+            lines = [ln for ln in res.stdout.splitlines() if ln.startswith("ms ")]
+            if lines:
+                vals.append(float(lines[-1].split()[1]))
+        key = "game.avatar_ms_offscreen_blit" if mode == "offscreen" else "game.avatar_ms_gl_window"
+        out[key] = min(vals) if vals else float("nan")
+    return out
+
+
 def run() -> dict[str, float | str]:
     frame, backend, ready = frame_ms_drawing()
-    return {
+    figures = {
         "game.frame_ms_drawing": frame,
         "game.render_backend": backend,
         "game.build_a_face_ready_s": ready,
         "game.startup_s": startup_s(),
     }
+    figures.update(compare_gl())
+    return figures
 
 
 if __name__ == "__main__":  # pragma: no cover
-    print(run())
+    if len(sys.argv) == 3 and sys.argv[1] == "--compare":
+        print(f"ms {_compare_one(sys.argv[2])}")
+    else:
+        print(run())
