@@ -228,6 +228,18 @@ class TherapistHomeScene(TherapistScene):
                 self.next_page,
                 name="next_page",
             )
+        runner = self.app.state.get("therapist_session")
+        if runner is not None and not runner.ended:
+            self.button(
+                pygame.Rect(
+                    w - self.px(70) - self.px(220), h - self.px(110), self.px(220), self.px(64)
+                ),
+                "stop",
+                self.end_session,
+                label=_("End session"),
+                name="end_session",
+                fill=theme.PEACH_SOFT,
+            )
         arch = self.button(
             pygame.Rect(w // 2 - self.px(170), h - self.px(110), self.px(340), self.px(64)),
             None,
@@ -251,6 +263,13 @@ class TherapistHomeScene(TherapistScene):
         nxt = langs[(langs.index(i18n.language()) + 1) % len(langs)]
         self.app.update_settings(language=nxt)
         i18n.set_language(nxt)
+        self.build()
+
+    def end_session(self) -> None:
+        runner = self.app.state.pop("therapist_session", None)
+        if runner is not None and not runner.ended:
+            runner.end()
+            self.status = _("Session ended for {name}").format(name=runner.child.display_name)
         self.build()
 
     def toggle_archived(self) -> None:

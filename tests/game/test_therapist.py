@@ -133,8 +133,11 @@ def test_full_therapist_flow(env, tmp_path):
     assert mirror.success and mirror.time_to_success == pytest.approx(3.0)
     assert len(db.scores(mirror.id)) == 4
 
-    # back to the therapist area: the report shows both attempts; export all three formats
+    # back to the therapist area: end the session; the report shows both attempts
     app.open_therapist_area()
+    tap(app, "end_session")
+    assert db.session(session.id).ended_at == app.clock.t and runner.ended
+    assert "therapist_session" not in app.state and find(app.top.ui, "end_session") is None
     tap(app, f"child_{child.id}")
     tap(app, "report")
     report = app.top
