@@ -68,3 +68,50 @@ def test_a_refused_model_warns_and_the_dlib_path_answers(astronaut_png, tmp_path
     captured = capsys.readouterr()
     assert "not a readable ONNX model" in captured.err and "built-in" in captured.err
     assert json.loads(captured.out)["face"]["layout"] == "ibug68"
+
+
+@pytest.fixture
+def shipped_presets():
+    content = pytest.importorskip("content")
+    missing = [n for n in content.PRESETS if not content.preset_path(n).exists()]
+    if missing:  # TEMPORARY while content/poses is being authored (issue 3)
+        pytest.skip(f"preset pose files not written yet: {', '.join(missing)}")
+    return content
+
+
+def test_match_ranks_joy_first_for_the_smiling_astronaut(shipped_presets, astronaut_png, capsys):
+    assert main(["match", "--image", str(astronaut_png), "--character", "boy", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    ranking = [r["pose"] for r in data["ranking"]]
+    assert ranking[0] == "joy" and set(ranking) == set(shipped_presets.PRESETS)
+    scores = [r["overall"] for r in data["ranking"]]
+    assert scores == sorted(scores, reverse=True) and data["neutral"] == "prior"
+
+
+def test_score_against_a_preset_and_a_pose_file(shipped_presets, astronaut_png, tmp_path, capsys):
+    from engine.pose import save_pose
+
+    args = ["score", "--image", str(astronaut_png), "--character", "boy", "--json"]
+    assert main([*args, "--pose", "joy"]) == 0
+    joy = json.loads(capsys.readouterr().out)
+    assert main([*args, "--pose", "surprise"]) == 0
+    surprise = json.loads(capsys.readouterr().out)
+    assert joy["overall"] > surprise["overall"] + 20
+    assert set(joy["areas"]) == {"brows", "eyes", "mouth"}
+    path = tmp_path / "mine.json"
+    save_pose(path, shipped_presets.load_preset("joy"))
+    assert main([*args, "--pose", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["overall"] == pytest.approx(joy["overall"])
+    # the same photo as its own neutral matches the neutral pose (all but her parted lips: a
+    # neutral keeps a closed mouth, so her open smile still counts as a little opening)
+    assert main([*args, "--pose", "neutral", "--neutral", str(astronaut_png)]) == 0
+    calm = json.loads(capsys.readouterr().out)
+    assert 90 < calm["overall"] < 100 and calm["neutral"] == "image"
+    assert calm["areas"]["brows"] == 100 and calm["areas"]["eyes"] == 100
+    assert main([*args, "--pose", "no-such-pose"]) == 2
+    assert "neither a pose file nor a preset" in capsys.readouterr().err
+    assert (
+        main(["score", "--image", str(astronaut_png), "--character", "nobody", "--pose", "joy"])
+        == 2
+    )
+    assert "no character" in capsys.readouterr().err
