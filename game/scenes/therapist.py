@@ -191,7 +191,7 @@ class TherapistHomeScene(TherapistScene):
         top = self.px(120)
         bottom = h - self.px(130)
         gap = self.px(20)
-        tile_w = min(self.px(230), (w - 2 * self.px(70) - (cols - 1) * gap) // cols)
+        tile_w = min(self.px(230), (w - 2 * (m + b + gap) - (cols - 1) * gap) // cols)
         tile_h = min(self.px(200), (bottom - top - (rows - 1) * gap) // rows)
         x0 = w // 2 - (cols * tile_w + (cols - 1) * gap) // 2
         tiles = [None, *kids[self.page * PAGE : (self.page + 1) * PAGE]]
@@ -219,22 +219,24 @@ class TherapistHomeScene(TherapistScene):
                 )
                 b_.icon_scale = 0.5
         if pages > 1:
-            self.button(
+            prev = self.button(
                 pygame.Rect(m, h // 2 - b // 2, b, b), "back", self.prev_page, name="prev_page"
             )
-            self.button(
+            nxt = self.button(
                 pygame.Rect(w - m - b, h // 2 - b // 2, b, b),
                 "next",
                 self.next_page,
                 name="next_page",
             )
+            prev.enabled = self.page > 0
+            nxt.enabled = self.page < pages - 1
         runner = self.app.state.get("therapist_session")
         if runner is not None and not runner.ended:
             self.button(
                 pygame.Rect(
                     w - self.px(70) - self.px(220), h - self.px(110), self.px(220), self.px(64)
                 ),
-                "stop",
+                None,
                 self.end_session,
                 label=_("End session"),
                 name="end_session",

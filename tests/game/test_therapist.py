@@ -318,3 +318,15 @@ def test_database_failures_in_the_area_are_a_calm_message(env, monkeypatch):
     tap(app, "confirm_delete")
     assert isinstance(app.top, ChildProfileScene) and app.storage.child(c.id)
     app.step(1 / 30)  # draws without raising
+
+
+def test_many_children_page_by_page(env):
+    app = env
+    ids = [app.storage.create_child(f"Kid {chr(65 + i)}").id for i in range(9)]
+    app.open_therapist_area()
+    shown = lambda: [i for i in ids if find(app.top.ui, f"child_{i}") is not None]  # noqa: E731
+    assert shown() == ids[:7] and not find(app.top.ui, "prev_page").enabled
+    tap(app, "next_page")
+    assert shown() == ids[7:] and not find(app.top.ui, "next_page").enabled
+    tap(app, "prev_page")
+    assert shown() == ids[:7]
