@@ -42,6 +42,9 @@ from engine.weights import Group, group_weights, top_influences
 log = logging.getLogger(__name__)
 
 P = PART_ID
+LID_PHI = 58.0  # yaw of the outer/inner lid joints on the rim (degrees, eye frame)
+LID_GROW, LID_POW, LID_SPAN, LID_FORWARD = 0.45, 0.5, 88.0, 0.35
+LID_WPOW = 3.0
 
 
 @dataclass(frozen=True)
@@ -614,7 +617,7 @@ class _Builder:
         p_rim = np.radians(pr.lid_open_deg) - 0.35 * phi**2
         p_top = np.radians(82.0)
         pitch = p_rim + (p_top - p_rim) * srow
-        radius = 1.07 + 0.4 * np.sqrt(srow)
+        radius = 1.07 + LID_GROW * srow**LID_POW
         return np.stack(
             [
                 radius * np.cos(pitch) * np.sin(phi),
@@ -626,7 +629,7 @@ class _Builder:
 
     def build_lid(self, s: int, frame):
         pr = self.pr
-        phis = np.radians(np.linspace(-100, 100, 26))
+        phis = np.radians(np.linspace(-LID_SPAN, LID_SPAN, 26))
         srows = np.concatenate([[0.0, 0.02, 0.05], np.linspace(0.09, 1.0, 10)])
         ph, sr = np.meshgrid(phis, srows)  # (rows, cols)
         outer = self.lid_rows(ph, sr)
@@ -1017,7 +1020,7 @@ def generate(pr: FaceParams) -> FaceModel:
         j0 = b.lid_rows(np.array(0.0), np.array(0.0))
         bottom_unit = outline["bottom"][1] if outline["bottom"] else np.array([0, -0.85, 0.5])
         y_close = bottom_unit[1] - 0.06
-        cz = j0[2] + 0.1
+        cz = j0[2] + LID_FORWARD
         yc = (j0[1] ** 2 + j0[2] ** 2 - y_close**2 - cz**2) / (2 * (j0[1] - y_close))
         rd = np.sqrt(j0[0] ** 2 + (j0[1] - yc) ** 2 + j0[2] ** 2)
         q = b.to_unit(frame, ref_v)
@@ -1038,7 +1041,7 @@ def generate(pr: FaceParams) -> FaceModel:
     skin = b.pieces[b.skin_index]
     for s, frame in frames.items():
         name = "R" if s < 0 else "L"
-        rim = b.to_model(frame, b.lid_rows(np.radians([-35.0, 0.0, 35.0]), np.zeros(3)))
+        rim = b.to_model(frame, b.lid_rows(np.radians([-LID_PHI, 0.0, LID_PHI]), np.zeros(3)))
         keys = ["outer", "mid", "inner"] if s < 0 else ["inner", "mid", "outer"]
         for k, p in zip(keys, rim, strict=True):
             jp[f"lid_{name}_{k}"] = p
@@ -1148,10 +1151,10 @@ def generate(pr: FaceParams) -> FaceModel:
             s = -1 if (pc.name == "lid_-1" or pc.attrs.get("lid_of", [1])[0] < 0) else 1
             name = "R" if s < 0 else "L"
             ids = [J[n] for n in L.REGION_JOINTS[f"lid_{name}"]]
-            phis = np.radians([-35.0, 0.0, 35.0])
-            g = np.exp(-((pc.attrs["lid_phi"][:, None] - phis[None]) ** 2) / (2 * 0.45**2))
+            phis = np.radians([-LID_PHI, 0.0, LID_PHI])
+            g = np.exp(-((pc.attrs["lid_phi"][:, None] - phis[None]) ** 2) / (2 * 0.55**2))
             g /= g.sum(axis=1, keepdims=True)
-            w = (1 - np.clip(pc.attrs["lid_s"], 0, 1)) ** 2
+            w = (1 - np.clip(pc.attrs["lid_s"], 0, 1)) ** LID_WPOW
             dense[np.ix_(rows, ids)] = g * w[:, None]
         elif pc.name.startswith("brow_"):
             s = -1 if pc.name == "brow_-1" else 1

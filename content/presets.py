@@ -1,0 +1,138 @@
+"""How the preset emotion poses in content/poses/ are authored (FACS, thesis §2.3.1).
+
+Each preset is a set of strokes per region, drawn in canvas-normalized coordinates: the
+reference character's neutral curve on that canvas, with its edit points moved as the action
+units say, sampled densely (as a pointer would) and passed through the same path as a child's
+stroke (``content.authoring.sketch_pose``: canonical order, eq. 3.1 edit points). The poses
+carry no character numbers, so they retarget to every character of the layout.
+
+Regenerate the files with ``python -m content.presets`` after changing the strokes.
+
+Action units used (Ekman & Friesen's prototypes):
+
+- joy: AU6 cheek raiser + AU12 lip-corner puller (+ AU25 lips part);
+- sadness: AU1 inner-brow raiser + AU4 brow lowerer + AU15 lip-corner depressor + AU17 chin
+  raiser (upper lids droop);
+- anger: AU4 brow lowerer + AU5/AU7 lid raiser and tightener + AU23/AU24 lip tightener and
+  pressor (+ AU38 nostril dilator);
+- fear: AU1 + AU2 + AU4 (brows raised and drawn together) + AU5 upper-lid raiser + AU20 lip
+  stretcher + AU26 jaw drop;
+- disgust: AU9 nose wrinkler + AU10 upper-lip raiser + AU15 lip-corner depressor + AU16
+  lower-lip depressor (AU6 cheeks up, brows lowered);
+- surprise: AU1 + AU2 brow raisers + AU5 upper-lid raiser + AU26 jaw drop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from content.authoring import canvas_neutral, sketch_pose, stroke_through
+from engine.pose import Pose
+from engine.rig import Rig
+
+REFERENCE = "boy"
+
+# region → per-edit-point (dx, dy) in canvas units (y down: negative dy is up). Sides: the
+# character's right side is on the screen's left; for symmetric moves "out" is −x on R, +x on L.
+# Edit points are in screen order (left to right), see content/layout.py.
+
+
+def _mirror(moves):
+    """The L-side moves of an R-side list: reversed order, x negated."""
+    return [(-dx, dy) for dx, dy in reversed(moves)]
+
+
+def _brows(outer, mid, inner, inner_dx=0.0):
+    r = [(0.0, outer), (0.0, mid), (inner_dx, inner)]  # R: outer, mid, inner
+    return {"brow_R": r, "brow_L": _mirror(r)}
+
+
+def _lids(dy):
+    return {"lid_R": [(0.0, dy)] * 3, "lid_L": [(0.0, dy)] * 3}
+
+
+def _cheeks(dy, dx=0.0):
+    r = [(-dx, dy), (-dx, dy), (-dx, dy)]
+    return {"cheek_R": r, "cheek_L": [(dx, dy)] * 3}
+
+
+EMOTIONS: dict[str, dict[str, list[tuple[float, float]]]] = {
+    "joy": {
+        **_brows(-0.08, -0.1, -0.06),
+        **_lids(0.1),
+        **_cheeks(-0.3, 0.04),
+        "mouth_upper": [(-0.1, -0.4), (-0.02, -0.06), (0.0, 0.06), (0.02, -0.06), (0.1, -0.4)],
+        "mouth_lower": [(-0.03, 0.05), (0.0, 0.28), (0.03, 0.05)],
+    },
+    "sadness": {
+        **_brows(0.18, -0.08, -0.38, 0.03),
+        **_lids(0.24),
+        "mouth_upper": [(0.03, 0.38), (0.0, 0.06), (0.0, -0.06), (0.0, 0.06), (-0.03, 0.38)],
+        "mouth_lower": [(0.02, 0.1), (0.0, -0.12), (-0.02, 0.1)],
+        "jaw": [(0.0, -0.2)] * 3,
+    },
+    "anger": {
+        **_brows(0.05, 0.28, 0.42, 0.06),
+        **_lids(0.12),
+        "nose": [(-0.12, -0.08), (0.0, 0.0), (0.12, -0.08)],
+        "mouth_upper": [(0.09, 0.12), (0.03, 0.08), (0.0, 0.08), (-0.03, 0.08), (-0.09, 0.12)],
+        "mouth_lower": [(0.02, -0.12), (0.0, -0.15), (-0.02, -0.12)],
+    },
+    "fear": {
+        **_brows(-0.12, -0.3, -0.45, 0.05),
+        **_lids(-0.4),
+        "mouth_upper": [(-0.12, 0.12), (-0.04, 0.0), (0.0, -0.04), (0.04, 0.0), (0.12, 0.12)],
+        "mouth_lower": [(-0.04, 0.3), (0.0, 0.38), (0.04, 0.3)],
+        "jaw": [(0.0, 0.3)] * 3,
+    },
+    "disgust": {
+        **_brows(0.15, 0.22, 0.3, 0.04),
+        **_lids(0.22),
+        **_cheeks(-0.22),
+        "nose": [(-0.06, -0.4), (0.0, -0.3), (0.06, -0.4)],
+        "mouth_upper": [(0.0, 0.18), (0.0, -0.35), (0.0, -0.3), (0.0, -0.35), (0.0, 0.18)],
+        "mouth_lower": [(0.0, 0.12), (0.0, 0.2), (0.0, 0.12)],
+    },
+    "surprise": {
+        **_brows(-0.42, -0.55, -0.45),
+        **_lids(-0.4),
+        "mouth_upper": [(0.1, 0.05), (0.02, -0.12), (0.0, -0.16), (-0.02, -0.12), (-0.1, 0.05)],
+        "mouth_lower": [(0.04, 0.36), (0.0, 0.45), (-0.04, 0.36)],
+        "jaw": [(0.0, 0.45)] * 3,
+    },
+}
+
+
+def preset_pose(rig: Rig, name: str) -> Pose:
+    """Author one preset on ``rig`` (the reference character's rig when writing the files)."""
+    if name == "neutral":
+        return Pose(name="neutral")
+    strokes = {}
+    for region, moves in EMOTIONS[name].items():
+        base = canvas_neutral(rig, region)
+        pts = base + np.asarray(moves, np.float64)
+        pts = np.clip(pts, 0.0, 1.0)
+        strokes[region] = stroke_through(pts)
+    return sketch_pose(rig, strokes, name=name)
+
+
+def write_presets(folder=None) -> list[str]:
+    """Write content/poses/<name>.json for every preset (authoring step, not used at run time)."""
+    from pathlib import Path
+
+    import content
+    from engine.pose import save_pose
+
+    out = Path(folder) if folder else content.POSES_DIR
+    rig = content.load_character(REFERENCE).rig
+    written = []
+    for name in content.PRESETS:
+        path = out / f"{name}.json"
+        save_pose(path, preset_pose(rig, name))
+        written.append(str(path))
+    return written
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for p in write_presets():
+        print(p)  # noqa: T201

@@ -1,0 +1,205 @@
+"""Shipped characters: layout, parts, closed geometry, semantic points, expressions."""
+
+import numpy as np
+import pytest
+import trimesh
+
+import content
+from content import layout as L
+from content.authoring import sketch_pose, stroke_through
+from engine.character import PARTS, SEMANTIC_POINTS
+from engine.rig import same_layout
+from engine.solve import solve
+
+
+def test_four_characters_ship(characters):
+    assert len(characters) >= 4
+    assert {"boy", "girl", "cat", "blu"} <= set(characters)
+
+
+def test_identical_layout_and_complete_data(characters):
+    ref = characters["boy"].rig
+    for cid, c in characters.items():
+        same_layout(ref, c.rig)
+        assert c.rig.layout == L.LAYOUT_ID
+        assert c.rig.layout_signature() == L.SIGNATURE
+        assert [j.name for j in c.rig.joints] == list(L.JOINTS), cid
+        assert c.rig.skin is not None and len(c.rig.skin.indices) == len(c.mesh.vertices)
+        assert c.parts.shape == (len(c.mesh.vertices),)
+        assert c.parts.min() >= 0 and c.parts.max() < len(PARTS)
+        for part in ("skin", "lips", "eye_white", "iris", "pupil", "brow", "mouth_interior"):
+            assert part in c.palette, (cid, part)
+            assert (c.parts == PARTS.index(part)).any(), (cid, part)
+        assert c.semantic.names == SEMANTIC_POINTS
+        assert 8000 <= len(c.mesh.faces) <= 30000, (cid, len(c.mesh.faces))
+        for r in c.rig.regions:
+            assert r.default_d > 0
+            assert r.canvas.x0 >= 0 and r.canvas.x1 <= 1 and r.canvas.y1 <= 1
+
+
+def test_joints_in_screen_order_and_on_the_surface(characters):
+    for cid, c in characters.items():
+        for r in c.rig.regions:
+            x = c.rig.region_neutral(r.name)[:, 0]
+            assert np.all(np.diff(x) > 0), (cid, r.name, x)
+        # R side on negative x
+        idx = c.rig.joint_index
+        assert c.rig.neutral[idx["mouth_corner_R"], 0] < 0 < c.rig.neutral[idx["mouth_corner_L"], 0]
+        _, dist, _ = trimesh.proximity.closest_point(c.rig.surface, c.rig.neutral)
+        assert dist.max() < 1e-6
+        # the neutral pose solves to the neutral joints (the Z stage keeps them in place)
+        from engine.pose import Pose
+        from engine.solve import neutral_curve
+
+        pose = Pose({r.name: neutral_curve(c.rig, r.name) for r in c.rig.regions})
+        np.testing.assert_allclose(solve(c.rig, pose), c.rig.neutral, atol=2e-3)
+
+
+def test_parts_have_their_own_vertices_and_geometry_is_closed(characters):
+    for cid, c in characters.items():
+        f = c.mesh.faces
+        assert np.all(c.parts[f] == c.parts[f[:, :1]]), cid  # no face mixes parts
+        merged = trimesh.Trimesh(c.mesh.vertices, f, process=True)
+        merged.merge_vertices()
+        assert merged.is_watertight, cid
+        assert merged.is_winding_consistent, cid
+        assert np.isfinite(c.mesh.vertices).all()
+
+
+def test_semantic_points_sit_on_the_right_features(characters):
+    for cid, c in characters.items():
+        s = c.semantic_points()
+        for side, sign in (("R", -1), ("L", 1)):
+            assert np.sign(s[f"eye_top_{side}"][0]) == sign, cid
+            assert s[f"eye_top_{side}"][1] > s[f"eye_bottom_{side}"][1], cid
+            assert s[f"brow_mid_{side}"][1] > s[f"eye_top_{side}"][1], cid
+            assert abs(s[f"eye_inner_{side}"][0]) < abs(s[f"eye_outer_{side}"][0]), cid
+        assert s["nose_tip"][1] > s["lip_top"][1] > s["lip_bottom"][1] > s["chin"][1], cid
+        assert s["mouth_corner_R"][0] < 0 < s["mouth_corner_L"][0]
+        np.testing.assert_allclose(s["lip_inner_top"], s["lip_inner_bottom"], atol=1e-9)
+
+
+def _stroke(c, region, pts):
+    return sketch_pose(c.rig, {region: stroke_through(pts)})
+
+
+def test_lower_lip_stroke_opens_the_mouth_without_lifting_the_upper_lip(characters):
+    for cid, c in characters.items():
+        s0 = c.semantic_points()
+        j = solve(c.rig, _stroke(c, "mouth_lower", [(0.2, 0.7), (0.5, 1.0), (0.8, 0.7)]))
+        s1 = c.semantic_points(j)
+        gap0 = np.linalg.norm(s0["lip_inner_top"] - s0["lip_inner_bottom"])
+        gap1 = np.linalg.norm(s1["lip_inner_top"] - s1["lip_inner_bottom"])
+        assert gap1 > gap0 + 0.08, (cid, gap0, gap1)
+        assert abs(s1["lip_inner_top"][1] - s0["lip_inner_top"][1]) < 1e-6, cid
+        assert abs(s1["lip_top"][1] - s0["lip_top"][1]) < 1e-6, cid
+        # the opening shows the mouth interior: a front ray through the gap hits it
+        pv = c.posed_vertices(j)
+        mesh = trimesh.Trimesh(pv, c.mesh.faces, process=False)
+        mid = (s1["lip_inner_top"] + s1["lip_inner_bottom"]) / 2
+        tri = mesh.ray.intersects_first([mid + [0, 0, 2.0]], [[0, 0, -1.0]])[0]
+        part = PARTS[c.parts[c.mesh.faces[tri, 0]]]
+        assert part in ("mouth_interior", "tongue", "teeth"), (cid, part)
+
+
+def test_closing_a_lid_closes_the_eye_and_leaves_the_brow(characters):
+    for cid, c in characters.items():
+        s0 = c.semantic_points()
+        pose = sketch_pose(
+            c.rig,
+            {r: stroke_through([(0.3, 1.0), (0.5, 1.0), (0.7, 1.0)]) for r in ("lid_R", "lid_L")},
+        )
+        s1 = c.semantic_points(solve(c.rig, pose))
+        for side in "RL":
+            open_ = np.linalg.norm(s0[f"eye_top_{side}"] - s0[f"eye_bottom_{side}"])
+            shut = np.linalg.norm(s1[f"eye_top_{side}"] - s1[f"eye_bottom_{side}"])
+            assert shut < 0.45 * open_ and shut < 0.12, (cid, side, open_, shut)
+            for k in ("inner", "mid", "outer"):
+                np.testing.assert_allclose(s1[f"brow_{k}_{side}"], s0[f"brow_{k}_{side}"])
+
+
+@pytest.mark.parametrize(
+    "region", ["brow_R", "lid_L", "nose", "cheek_R", "mouth_upper", "mouth_lower", "jaw"]
+)
+def test_whole_canvas_strokes_stay_unbroken(characters, region):
+    """Strokes along the canvas edges (the extremes a child can draw) deform strongly but do
+    not tear the face: no skin triangle near the face turns over, the lips never cross."""
+    for cid, c in characters.items():
+        mesh = c.mesh
+        front = (mesh.face_normals[:, 2] > 0.3) & (c.parts[mesh.faces[:, 0]] == 0)
+        n0 = mesh.face_normals[front]
+        for ys in ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 1.0)):
+            pts = [(0.0, ys[0]), (0.5, ys[1]), (1.0, ys[2])]
+            j = solve(c.rig, _stroke(c, region, pts))
+            assert np.isfinite(j).all()
+            pv = c.posed_vertices(j)
+            tri = pv[mesh.faces[front]]
+            n1 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+            flipped = (np.einsum("ij,ij->i", n0, n1) < 0).mean()
+            assert flipped < 0.002, (cid, region, ys, flipped)
+            s = c.semantic_points(j)
+            assert s["lip_inner_top"][1] >= s["lip_inner_bottom"][1] - 0.02, (cid, region, ys)
+            moved = np.abs(j - c.rig.neutral).max()
+            assert moved > 0.05, (cid, region, ys)  # strong, not timid
+
+
+def test_cheeks_puff_and_nose_pulls_with_billboard_strokes(characters):
+    from engine.camera import front
+    from engine.sketch import billboard_curve, billboard_for_region
+
+    for cid, c in characters.items():
+        for region in ("cheek_R", "nose"):
+            # a side camera: the billboard faces +x, strokes drawn on it move along z
+            from engine.camera import orbit
+
+            cam = orbit((0, 0, 0), 6, -90 if region == "cheek_R" else 90, 0)
+            board = billboard_for_region(c.rig, region, cam)
+            centre = (board.c0 + board.c1) / 2
+            pts = centre + np.array([[0, -0.05, 0.0], [0, 0, 0.0], [0, 0.05, 0.0]])
+            base = billboard_curve(c.rig, region, pts, board, sketch_pose(c.rig, {}))
+            pose = sketch_pose(c.rig, {}).with_curve(region, base)
+            pulled = billboard_curve(c.rig, region, pts + [0, 0, 0.12], board, pose)
+            j = solve(c.rig, pose.with_curve(region, pulled))
+            ids = c.rig.region_joints[region]
+            assert (j[ids, 2] - solve(c.rig, pose)[ids, 2]).min() > 0.05, (cid, region)
+            pv = c.posed_vertices(j)
+            bulge = (pv - c.mesh.vertices)[:, 2].max()
+            assert bulge > 0.04, (cid, region)
+        del front
+
+
+def test_presets_solve_everywhere_in_the_right_direction(characters):
+    for name in content.PRESETS:
+        assert content.preset_path(name).exists()
+    for cid, c in characters.items():
+        idx = c.rig.joint_index
+        n = c.rig.neutral
+        sol = {p: solve(c.rig, content.load_preset(p)) for p in content.PRESETS}
+        for p, j in sol.items():
+            assert np.isfinite(j).all(), (cid, p)
+        np.testing.assert_allclose(sol["neutral"], n)
+        brows = [idx[j] for r in ("brow_R", "brow_L") for j in L.REGION_JOINTS[r]]
+        # surprise: AU1+2 every brow joint up, AU26 jaw down, AU5 lids up
+        assert np.all(sol["surprise"][brows, 1] > n[brows, 1] + 0.02), cid
+        assert sol["surprise"][idx["chin"], 1] < n[idx["chin"], 1] - 0.02
+        lids = [idx["lid_R_mid"], idx["lid_L_mid"]]
+        assert np.all(sol["surprise"][lids, 1] > n[lids, 1])
+        # joy: AU12 corners up and out
+        cr, cl = idx["mouth_corner_R"], idx["mouth_corner_L"]
+        j = sol["joy"]
+        assert j[cr, 1] > n[cr, 1] + 0.02 and j[cl, 1] > n[cl, 1] + 0.02, cid
+        assert j[cr, 0] < n[cr, 0] and j[cl, 0] > n[cl, 0], cid
+        # sadness: AU15 corners down, AU1 inner brows up
+        j = sol["sadness"]
+        assert j[cr, 1] < n[cr, 1] - 0.02 and j[cl, 1] < n[cl, 1] - 0.02, cid
+        for b in ("brow_R_inner", "brow_L_inner"):
+            assert j[idx[b], 1] > n[idx[b], 1]
+        # anger: AU4 inner brows down
+        for b in ("brow_R_inner", "brow_L_inner"):
+            assert sol["anger"][idx[b], 1] < n[idx[b], 1] - 0.02
+        # disgust: AU9 nose up, AU10 upper lip up
+        assert sol["disgust"][idx["nose_tip"], 1] > n[idx["nose_tip"], 1]
+        assert sol["disgust"][idx["lip_upper_mid"], 1] > n[idx["lip_upper_mid"], 1]
+        # fear: AU5 lids up, AU26 jaw drop
+        assert np.all(sol["fear"][lids, 1] > n[lids, 1])
+        assert sol["fear"][idx["chin"], 1] < n[idx["chin"], 1]
