@@ -493,6 +493,24 @@ class AttemptLog:
 AREA_KEYS = ("brows", "eyes", "mouth")
 
 
+# --- an icon the modes need (drawn in code, like game.widgets.icons) ---------------------------
+def _draw_photo(g, s, c) -> None:
+    w = max(2, int(s * 0.07))
+    pygame.draw.rect(g, c, (s * 0.14, s * 0.2, s * 0.72, s * 0.6), w, border_radius=int(s * 0.08))
+    pygame.draw.circle(g, c, (s * 0.66, s * 0.38), s * 0.07)
+    pygame.draw.polygon(g, c, [(s * 0.2, s * 0.74), (s * 0.42, s * 0.46), (s * 0.58, s * 0.64),
+                               (s * 0.66, s * 0.56), (s * 0.8, s * 0.74)])  # fmt: skip
+
+
+def _register_icons() -> None:
+    from game.widgets import icons
+
+    icons._DRAW.setdefault("photo", _draw_photo)  # the icon registry (game/widgets/icons.py)
+
+
+_register_icons()
+
+
 # --- the mode tiles ---------------------------------------------------------------------------
 def mode_allowed(app, mode: str) -> bool:
     runner = therapist_session(app)

@@ -178,27 +178,31 @@ def _region_centre(rig, words: tuple[str, ...]) -> np.ndarray | None:
     return np.mean(cs, axis=0) if cs else None
 
 
-def photo_background(photo: Photo, rig, size: tuple[int, int]) -> np.ndarray:
-    """The sketch panel's background: the photo (flipped when shown mirrored), moved, scaled
-    and levelled so its brows sit on the brow canvases and its mouth on the mouth canvases;
-    softened towards the panel colour so canvases and curves stay clear. RGBA (h, w, 4)."""
-    import cv2
+def shown_points(photo: Photo) -> np.ndarray | None:
+    """The photo's semantic points (S, 2) in the pixels of the image as shown (flipped when
+    ``mirrored``), or None without a face."""
+    if not photo.has_face:
+        return None
+    pts = np.asarray(photo.result.face.points, np.float64).copy()
+    if photo.mirrored:
+        pts[:, 0] = photo.image.shape[1] - 1 - pts[:, 0]
+    return pts
 
+
+def alignment(photo: Photo, rig, size: tuple[int, int]) -> np.ndarray:
+    """The (2, 3) similarity from the shown photo's pixels to the panel's pixels: the mean of
+    the brow points lands on the centre of the brow canvases, the mouth's centre on the centre
+    of the mouth canvases, both on the panel's middle line (so the face is upright). Without a
+    face: the photo centre-cropped."""
     from engine.character import SEMANTIC_POINTS
 
     w, h = int(size[0]), int(size[1])
-    img = photo.image[:, ::-1] if photo.mirrored else photo.image
-    img = np.ascontiguousarray(img)
-    fh, fw = img.shape[:2]
-    m = None
+    fh, fw = photo.image.shape[:2]
     brow_c = _region_centre(rig, ("brow",))
     mouth_c = _region_centre(rig, ("mouth", "lip"))
-    if photo.has_face and brow_c is not None and mouth_c is not None:
-        pts = np.asarray(photo.result.face.points, np.float64)
+    pts = shown_points(photo)
+    if pts is not None and brow_c is not None and mouth_c is not None:
         idx = {n: i for i, n in enumerate(SEMANTIC_POINTS)}
-        if photo.mirrored:
-            pts = pts.copy()
-            pts[:, 0] = fw - 1 - pts[:, 0]
         brows = pts[[i for n, i in idx.items() if n.startswith("brow_")]].mean(axis=0)
         mouth = pts[[idx[n] for n in ("mouth_corner_R", "mouth_corner_L", "lip_top", "lip_bottom")]]
         p1, p2 = complex(*brows), complex(*mouth.mean(axis=0))
@@ -207,10 +211,20 @@ def photo_background(photo: Photo, rig, size: tuple[int, int]) -> np.ndarray:
         if abs(p2 - p1) > 1e-6:
             z = (q2 - q1) / (p2 - p1)
             t = q1 - z * p1
-            m = np.array([[z.real, -z.imag, t.real], [z.imag, z.real, t.imag]], np.float64)
-    if m is None:  # no face: the photo centre-cropped
-        scale = max(w / fw, h / fh)
-        m = np.array([[scale, 0, (w - fw * scale) / 2], [0, scale, (h - fh * scale) / 2]])
+            return np.array([[z.real, -z.imag, t.real], [z.imag, z.real, t.imag]], np.float64)
+    scale = max(w / fw, h / fh)
+    return np.array([[scale, 0, (w - fw * scale) / 2], [0, scale, (h - fh * scale) / 2]])
+
+
+def photo_background(photo: Photo, rig, size: tuple[int, int]) -> np.ndarray:
+    """The sketch panel's background: the photo (flipped when shown mirrored) placed by
+    :func:`alignment`, softened towards the panel colour so canvases and curves stay clear.
+    RGBA (h, w, 4) uint8."""
+    import cv2
+
+    w, h = int(size[0]), int(size[1])
+    img = np.ascontiguousarray(photo.image[:, ::-1] if photo.mirrored else photo.image)
+    m = alignment(photo, rig, size)
     panel = tuple(int(c) for c in theme.PANEL[::-1])  # BGR
     out = cv2.warpAffine(img, m, (w, h), flags=cv2.INTER_AREA, borderMode=cv2.BORDER_CONSTANT,
                          borderValue=panel)  # fmt: skip
@@ -440,7 +454,7 @@ class PhotoCaptureScene(UIScene):
             title = self.problem
         if self.problem and stage in ("no_camera", "live"):
             title = self.problem
-        draw_wrapped(surface, title, pygame.Rect(0, 0, self.size[0] - self.px(220), 10),
+        draw_wrapped(surface, title, pygame.Rect(self.px(110), 0, self.size[0] - self.px(220), 10),
                      self.px(52), self.s, 36)  # fmt: skip
         if stage == "countdown":
             self._draw_count(surface)
@@ -560,7 +574,7 @@ class PhotoPickerScene(UIScene):
             draw_card(surface, r, _("No photos yet. Put some photos in this folder: {folder}").format(
                 folder=folder), "folder", self.s)  # fmt: skip
         else:
-            draw_wrapped(surface, _("Choose a photo"), pygame.Rect(0, 0, w - self.px(220), 10),
+            draw_wrapped(surface, _("Choose a photo"), pygame.Rect(self.px(110), 0, w - self.px(220), 10),
                          self.px(52), self.s, 36)  # fmt: skip
         self.ui.draw(surface)
 
@@ -614,7 +628,7 @@ class MimicScene(BuildAFaceScene):
         y = (bar - b) // 2 + self.px(4)
         x = self.char_button.rect.right + m
         self.photo_button = self.button(
-            pygame.Rect(x, y, b, b), "camera", self.new_photo, name="new_photo",
+            pygame.Rect(x, y, b, b), "photo", self.new_photo, name="new_photo",
             fill=theme.PEACH_SOFT,
         )  # fmt: skip
         left = self.photo_button.rect.right + 2 * m
@@ -625,6 +639,7 @@ class MimicScene(BuildAFaceScene):
             self.meter = Meter(rect, horizontal=True)
         else:
             self.meter.rect = rect
+        self._scored_for = None  # measure again for the new meter
 
     def _background(self, size):
         return photo_background(self.photo, self.editor.rig, size)
@@ -633,7 +648,8 @@ class MimicScene(BuildAFaceScene):
     def set_photo(self, photo: Photo) -> None:
         self._end_attempt()
         self.photo = photo
-        self.panel = SketchPanel(self.sketch_rect, self._background)
+        if hasattr(self, "sketch_rect"):
+            self.panel = SketchPanel(self.sketch_rect, self._background)
         self._scored_for = None
         self._logged_for = None
         self.celebrate = 0.0

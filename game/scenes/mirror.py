@@ -54,6 +54,7 @@ log = logging.getLogger(__name__)
 PRESET_ORDER = ("joy", "sadness", "anger", "surprise", "fear", "disgust", "neutral")
 CALIBRATION_FRAMES = 30
 CELEBRATE_S = 3.0
+HOLD_DECAY = 2.0  # below the match, the held time drains at this rate (not reset at once)
 
 
 def default_targets(app) -> list[tuple[str, object]]:
@@ -103,6 +104,8 @@ class MirrorScene(UIScene):
         threaded: bool = True,
         calibrate: bool = True,
         source=None,
+        threshold: float | None = None,
+        analyzer_factory=None,
     ) -> None:
         self.chars = load_characters(app)
         cid = app.state.get("character") or next(iter(self.chars), None)
@@ -111,13 +114,13 @@ class MirrorScene(UIScene):
         self.character = self.chars.get(cid) if cid else None
         self.targets = list(targets) if targets is not None else default_targets(app)
         self.index = 0
-        self.threshold = match_threshold(app)
+        self.threshold = match_threshold(app) if threshold is None else float(threshold)
         self.view = AvatarView(app, self.character, (512, 512)) if self.character else None
         self.features = self._avatar_features(app)
         self.calibrate = calibrate
         self.worker = AnalysisWorker(
             source if source is not None else open_camera(app),
-            lambda: make_analyzer(mirrored=True),
+            analyzer_factory or (lambda: make_analyzer(mirrored=True)),
             threaded=threaded,
         )
         if calibrate:
@@ -136,8 +139,8 @@ class MirrorScene(UIScene):
         self._joints = None
         self._closed = False
         self.message = ""
+        self.meter = Meter((0, 0, 100, 100), show_overall=True)
         super().__init__(app)
-        self.meter = Meter(self.meter_rect, show_overall=True)
         self.select(0)
 
     def _avatar_features(self, app):
@@ -218,8 +221,7 @@ class MirrorScene(UIScene):
             self.skip_calibration,
             name="skip_calibration",
         )  # fmt: skip
-        if hasattr(self, "meter"):
-            self.meter.rect = pygame.Rect(self.meter_rect)
+        self.meter.rect = pygame.Rect(self.meter_rect)
         self._sync()
 
     def _sound_icon(self) -> str:
@@ -230,6 +232,8 @@ class MirrorScene(UIScene):
         self.sound_button.icon_name = self._sound_icon()
 
     def _sync(self) -> None:
+        if not hasattr(self, "skip_button"):
+            return  # not laid out yet
         for i, btn in enumerate(getattr(self, "target_buttons", [])):
             btn.toggled = i == self.index
         calibrating = self.stage == "calibrate"
@@ -372,7 +376,12 @@ class MirrorScene(UIScene):
             and self.result.gate.value == "ok"
             and self.score.overall >= self.threshold
         )
-        self.hold = self.hold + dt if good else 0.0
+        if good:
+            self.hold += dt
+        elif self.result is not None and self.result.gate.value == "ok":
+            self.hold = max(0.0, self.hold - HOLD_DECAY * dt)  # a brief wobble is forgiven
+        else:
+            self.hold = 0.0
         done = self.attempt is not None and self.attempt.time_to_success is not None
         if good and not done and self.hold >= HOLD_S and self.attempt is not None:
             self.attempt.score(self.app.time, self.score, force=True)

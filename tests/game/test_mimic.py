@@ -1,0 +1,412 @@
+"""Mimic your picture, driven headless: a file-backed FrameSource stands in for the camera
+(scikit-image's astronaut, a real photo of a smiling face), synthetic pointer events sketch.
+
+The game tests' demo face (engine.render.synthetic) has only four semantic points; the
+provider here adds the other semantic anchors on the same mesh (brows on the brow joints,
+mouth corners and lips on the mouth joints, eyes on the eyeballs), so the analysis layer can
+measure its poses like a shipped character's."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from engine.character import PART_ID, SEMANTIC_POINTS, SemanticAnchors
+from game.avatar_view import DemoProvider
+from tests.game.helpers import DT, drag, tap_button
+
+skimage_data = pytest.importorskip("skimage.data")
+
+
+def measured(ch):
+    """``ch`` (the synthetic demo face) with all SEMANTIC_POINTS anchored on its mesh."""
+    v = np.asarray(ch.mesh.vertices)
+    joint = {j.name: np.asarray(j.neutral, np.float64) for j in ch.rig.joints}
+    pos: dict[str, tuple] = {}
+    for s, sign in (("R", -1), ("L", 1)):
+        b = f"brow_{s}"
+        names = ("outer", "mid", "inner") if s == "R" else ("inner", "mid", "outer")
+        for i, part in enumerate(names):
+            pos[f"brow_{part}_{s}"] = tuple(joint[f"{b}_{i}"])
+        cx = 0.34 * sign
+        pos[f"eye_top_{s}"] = (cx, 0.29)
+        pos[f"eye_bottom_{s}"] = (cx, -0.01)
+        pos[f"eye_inner_{s}"] = (cx - sign * 0.15, 0.14)
+        pos[f"eye_outer_{s}"] = (cx + sign * 0.15, 0.14)
+    pos["mouth_corner_R"] = tuple(joint["mouth_upper_0"])
+    pos["mouth_corner_L"] = tuple(joint["mouth_upper_4"])
+    pos["lip_top"] = tuple(joint["mouth_upper_2"])
+    pos["lip_bottom"] = tuple(joint["mouth_lower_1"])
+    pos["lip_inner_top"] = tuple(joint["mouth_upper_2"] + (0, -0.02, 0))
+    pos["lip_inner_bottom"] = tuple(joint["mouth_lower_1"] + (0, 0.02, 0))
+    pos["nose_tip"] = (0.0, -0.08)
+    pos["nose_base"] = (0.0, -0.2)
+    pos["chin"] = tuple(joint["jaw_0"])
+    skin = ch.parts == PART_ID["skin"]
+    brow = ch.parts == PART_ID["brow"]
+    rows = []
+    for n in SEMANTIC_POINTS:
+        q = np.asarray(pos[n], np.float64)
+        if len(q) == 2:  # the front-most vertex at (x, y)
+            d = np.linalg.norm(v[:, :2] - q, axis=1) - 0.001 * v[:, 2]
+        else:
+            d = np.linalg.norm(v - q, axis=1)
+            d = np.where(brow if n.startswith("brow") else skin, d, np.inf)
+        rows.append(int(np.argmin(d)))
+    anchors = SemanticAnchors(
+        tuple(SEMANTIC_POINTS),
+        np.array([[r, r, r] for r in rows], np.int64),
+        np.tile([1.0, 0.0, 0.0], (len(rows), 1)),
+    )
+    return dataclasses.replace(ch, semantic=anchors)
+
+
+class MeasuredProvider(DemoProvider):
+    """The demo provider whose characters carry every semantic point."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.chars = {k: measured(c) for k, c in self.chars.items()}
+
+
+def astronaut_bgr() -> np.ndarray:
+    return np.ascontiguousarray(skimage_data.astronaut()[..., ::-1])
+
+
+class FlakySource:
+    """A file-backed camera that can be unplugged and plugged back in (state LOST / OK)."""
+
+    def __init__(self, frame) -> None:
+        from analysis.frames import SourceState
+
+        self.frame = frame
+        self.state = SourceState.OK
+        self.closed = False
+
+    def read(self):
+        from analysis.frames import SourceState
+
+        return self.frame if self.state is SourceState.OK else None
+
+    def unplug(self) -> None:
+        from analysis.frames import SourceState
+
+        self.state = SourceState.LOST
+
+    def plug(self) -> None:
+        from analysis.frames import SourceState
+
+        self.state = SourceState.OK
+
+    def close(self) -> None:
+        self.closed = True
+
+
+def no_camera():
+    """A real WebcamSource whose driver finds nothing (NO_CAMERA)."""
+    from analysis.frames import WebcamSource
+
+    class Nothing:
+        def isOpened(self):
+            return False
+
+        def release(self):
+            pass
+
+    src = WebcamSource(0, capture_factory=lambda i: Nothing(), retry_s=0.05)
+    for _ in range(200):
+        if src.state.value == "no camera":
+            break
+        import time
+
+        time.sleep(0.005)
+    return src
+
+
+@pytest.fixture
+def mapp(make_app):
+    app = make_app(provider=MeasuredProvider())
+    app.state["camera_factory"] = lambda: StillSource(astronaut_bgr(), repeat=True)
+    return app
+
+
+def steps(app, seconds, dt=DT):
+    for _ in range(int(round(seconds / dt))):
+        app.step(dt)
+
+
+def take_photo(app):
+    """Mode select -> mimic tile -> 3-2-1 -> use the photo; returns the MimicScene."""
+    from game.scenes.mimic import MimicScene, PhotoCaptureScene
+    from game.scenes.mode_select import ModeSelectScene
+
+    sel = app.push(ModeSelectScene(app))
+    app.step(DT)
+    tap_button(app, sel, "mode_mimic")
+    cap = app.top
+    assert isinstance(cap, PhotoCaptureScene)
+    cap.threaded = False
+    steps(app, 0.1)
+    assert cap.stage == "live"
+    tap_button(app, cap, "take_photo")
+    assert cap.stage == "countdown" and cap.countdown.number == 3
+    steps(app, 1.5)
+    assert cap.stage == "countdown" and cap.countdown.number == 2
+    steps(app, 1.6)
+    assert cap.stage == "review" and cap.snap is not None
+    tap_button(app, cap, "use_photo")
+    app.step(DT)
+    scene = app.top
+    assert isinstance(scene, MimicScene)
+    steps(app, 0.1)
+    return scene
+
+
+from analysis.frames import StillSource  # noqa: E402
+
+
+def test_modes_are_on_the_mode_select_screen(mapp):
+    from game.scenes.mode_select import ModeSelectScene
+
+    sel = mapp.push(ModeSelectScene(mapp))
+    mapp.step(DT)
+    names = {b.name for b in sel.ui.widgets if hasattr(b, "name")}
+    assert {"mode_build", "mode_mimic", "mode_mirror"} <= names
+
+
+def test_countdown_photo_becomes_the_panel_background(mapp):
+    scene = take_photo(mapp)
+    photo = scene.photo
+    assert photo.source == "camera" and photo.mirrored and photo.has_face
+    bg = scene.panel.background()
+    assert bg.get_size() == scene.sketch_rect.size
+    import pygame
+
+    px = pygame.surfarray.array3d(bg).astype(float)  # (w, h, 3)
+    # the photo, not the plain face drawing: skin tones and a wide spread of values
+    assert px.std() > 25
+    assert px[..., 0].mean() > px[..., 2].mean()  # skin is redder than blue
+    # aligned: brows on the brow canvases, mouth on the mouth canvases, eyes level, and the
+    # photo shown like the mirror the child saw (the subject's right eye on the right)
+    from engine.character import SEMANTIC_POINTS
+    from game.scenes.mimic import alignment, shown_points
+
+    rig = scene.editor.rig
+    m = alignment(photo, rig, (400, 400))
+    pts = shown_points(photo)
+    panel = pts @ m[:, :2].T + m[:, 2]
+    idx = {n: i for i, n in enumerate(SEMANTIC_POINTS)}
+    brows = panel[[i for n, i in idx.items() if n.startswith("brow_")]].mean(axis=0)
+    canv = [rig.region(r).canvas for r in ("brow_R", "brow_L")]
+    assert brows[1] == pytest.approx(400 * np.mean([(c.y0 + c.y1) / 2 for c in canv]), abs=0.5)
+    assert brows[0] == pytest.approx(200, abs=0.5)
+    eye_r = panel[[idx["eye_inner_R"], idx["eye_outer_R"]]].mean(axis=0)
+    eye_l = panel[[idx["eye_inner_L"], idx["eye_outer_L"]]].mean(axis=0)
+    assert abs(eye_r[1] - eye_l[1]) < 6  # levelled
+    assert eye_r[0] > 200 > eye_l[0]  # mirrored: the subject's right eye on the screen's right
+    for side, eye in (("brow_R", eye_l), ("brow_L", eye_r)):  # each eye under a brow canvas
+        c = rig.region(side).canvas
+        assert 400 * c.x0 < eye[0] < 400 * c.x1
+
+
+def test_meter_follows_the_sketch_towards_the_photo(mapp):
+    from game.cli.play import canvas_stroke_points
+
+    scene = take_photo(mapp)
+    assert scene.score is not None
+    start = scene.score.areas["mouth"]
+    drag(mapp, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    steps(mapp, 0.1)
+    smiled = scene.score.areas["mouth"]
+    assert smiled > start + 10, (start, smiled)  # the astronaut smiles: a smile gets closer
+    assert scene.meter.target["mouth"] == pytest.approx(smiled)
+    drag(mapp, canvas_stroke_points(scene, "mouth_upper", "frown"))
+    steps(mapp, 0.1)
+    frowned = scene.score.areas["mouth"]
+    assert frowned < smiled - 10
+    steps(mapp, 2.0)  # the bars ease to the score
+    assert scene.meter.shown["mouth"] == pytest.approx(frowned, abs=1.0)
+    log = mapp.event_log
+    assert log.count("attempt_start") == 1
+    scores = [e for e in log.events if e["kind"] == "attempt_score" and e["mode"] == "mimic"]
+    assert len(scores) >= 2
+    assert any(abs(e["mouth"] - round(smiled, 2)) < 0.01 for e in scores)
+
+
+def test_a_good_match_is_logged_with_its_time(mapp):
+    from game.cli.play import canvas_stroke_points
+
+    scene = take_photo(mapp)
+    before = scene.score.overall
+    scene.threshold = before + 5  # reachable with one smile, not without
+    steps(mapp, 1.0)
+    assert mapp.event_log.count("attempt_success") == 0
+    drag(mapp, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    steps(mapp, 0.1)
+    assert scene.score.overall >= scene.threshold
+    ok = [e for e in mapp.event_log.events if e["kind"] == "attempt_success"]
+    assert len(ok) == 1 and ok[0]["time_to_success"] >= 1.0
+    assert scene.celebrate > 0
+    tap_button(mapp, scene, "back")
+    end = [e for e in mapp.event_log.events if e["kind"] == "attempt_end"][-1]
+    assert end["success"] is True and end["mode"] == "mimic"
+    assert end["time_to_success"] == ok[0]["time_to_success"]
+    assert end["best"] >= scene.threshold
+
+
+def test_no_camera_a_photo_file_is_chosen(make_app, tmp_path, monkeypatch):
+    import cv2
+
+    from game.scenes.mimic import MimicScene, PhotoCaptureScene, PhotoPickerScene
+
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    cv2.imwrite(str(photos / "me.png"), astronaut_bgr())
+    monkeypatch.setenv("BUILDAFACE_PHOTOS_DIR", str(photos))
+    app = make_app(provider=MeasuredProvider())
+    app.state["camera_factory"] = no_camera
+    cap = app.push(PhotoCaptureScene(app, threaded=False))
+    steps(app, 0.1)
+    assert cap.stage == "no_camera"
+    assert not cap.shoot_button.enabled and cap.pick_button.toggled
+    tap_button(app, cap, "choose_photo")
+    picker = app.top
+    assert isinstance(picker, PhotoPickerScene)
+    app.step(DT)
+    assert picker.items[0].name == "me.png"
+    assert picker.tiles[0][1].image is not None  # the thumbnail was loaded
+    tap_button(app, picker, "photo_0")
+    steps(app, 0.05)
+    scene = app.top
+    assert isinstance(scene, MimicScene)
+    assert scene.photo.source == "me.png" and not scene.photo.mirrored
+    assert scene.score is not None
+    assert app.event_log.count("photo_taken") == 1
+
+
+def test_camera_unplugged_mid_countdown_and_back(make_app):
+    from game.scenes.camera_common import camera_message
+    from game.scenes.mimic import PhotoCaptureScene
+
+    app = make_app(provider=MeasuredProvider())
+    src = FlakySource(astronaut_bgr())
+    cap = app.push(PhotoCaptureScene(app, threaded=False, source=src))
+    steps(app, 0.1)
+    tap_button(app, cap, "take_photo")
+    steps(app, 1.0)
+    src.unplug()
+    steps(app, 3.0)
+    assert cap.stage == "no_camera" and cap.snap is None  # no photo of nothing
+    assert "Plug it back in" in camera_message(src.state)
+    app.screenshot(app.data_dir / "lost.png")
+    src.plug()
+    steps(app, 0.1)
+    assert cap.stage == "live"
+    states = [e["state"] for e in app.event_log.events if e["kind"] == "camera_state"]
+    assert states == ["ok", "camera lost", "ok"]
+    tap_button(app, cap, "back")
+    assert src.closed
+
+
+def test_photo_without_a_face_is_kind(make_app, tmp_path):
+    import cv2
+
+    from game.scenes.mimic import PhotoCaptureScene
+
+    app = make_app(provider=MeasuredProvider())
+    wall = np.full((480, 640, 3), 200, np.uint8)
+    cap = app.push(PhotoCaptureScene(app, threaded=False, source=StillSource(wall, repeat=True)))
+    steps(app, 0.1)
+    tap_button(app, cap, "take_photo")
+    steps(app, 3.2)
+    tap_button(app, cap, "use_photo")
+    steps(app, 0.05)
+    assert app.top is cap and cap.stage == "review"  # stays: take another
+    assert "can't find a face" in cap.problem
+    # a chosen file without a face is still playable: the meter says why it rests
+    path = tmp_path / "wall.png"
+    cv2.imwrite(str(path), wall)
+    cap.use_file(path)
+    steps(app, 0.05)
+    scene = app.top
+    assert scene.name == "mimic" and scene.score is None
+    assert scene.meter.waiting and scene.meter.message == "No face in this photo"
+
+
+class FakeRunner:
+    """The storage layer's SessionRunner interface, in memory."""
+
+    def __init__(self, may_save: bool) -> None:
+        from game.storage.models import SessionConfig
+
+        self.config = SessionConfig(difficulty=55.0, photos_allowed=may_save)
+        self.may_save_photos = may_save
+        self.ended = False
+        self.calls: list = []
+
+    def begin_attempt(self, mode, emotion=None, target_pose=None):
+        self.calls.append(("begin", mode, emotion, target_pose))
+
+    def score(self, overall, brows=None, eyes=None, mouth=None):
+        self.calls.append(("score", overall))
+        return overall >= self.config.difficulty
+
+    def end_attempt(self, success=None, status="done"):
+        self.calls.append(("end", success, status))
+
+    def save_photo(self, png, note=""):
+        self.calls.append(("photo", png[:8], note))
+
+
+@pytest.mark.parametrize("consent", [False, True])
+def test_photos_are_saved_only_with_consent(mapp, consent):
+    runner = FakeRunner(consent)
+    mapp.state["therapist_session"] = runner
+    scene = take_photo(mapp)
+    assert scene.threshold == 55.0  # the session's difficulty
+    saved = [c for c in runner.calls if c[0] == "photo"]
+    if consent:
+        assert saved == [("photo", b"\x89PNG\r\n\x1a\n", "mimic")]
+    else:
+        assert saved == []
+    assert ("begin", "mimic", "happy", "photo:camera") in runner.calls  # closest preset: joy
+    files = [p for p in mapp.data_dir.rglob("*") if p.suffix.lower() in (".png", ".jpg")]
+    assert files == []  # never written by the game itself
+    tap_button(mapp, scene, "back")
+    assert runner.calls[-1][0] == "end"
+
+
+def test_screenshots(mapp, tmp_path):
+    """Both screens at 1280x720 (BUILDAFACE_SHOTS=DIR also copies them there)."""
+    import os
+    import shutil
+
+    from game.cli.play import canvas_stroke_points
+
+    out = tmp_path / "shots"
+    scene = take_photo(mapp)
+    drag(mapp, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    drag(mapp, canvas_stroke_points(scene, "brow_R", "raise"))
+    steps(mapp, 2.0)
+    mapp.screenshot(out / "mimic_sketch.png")
+    scene.new_photo()
+    cap = mapp.top
+    cap.threaded = False
+    steps(mapp, 0.1)
+    tap_button(mapp, cap, "take_photo")
+    steps(mapp, 1.2)
+    mapp.screenshot(out / "mimic_countdown.png")
+    cap.open_picker()
+    steps(mapp, 0.1)
+    mapp.screenshot(out / "mimic_picker.png")
+    import pygame
+
+    for p in out.iterdir():
+        img = pygame.image.load(str(p))
+        assert img.get_size() == (1280, 720)
+    dest = os.environ.get("BUILDAFACE_SHOTS")
+    if dest:
+        for p in out.iterdir():
+            shutil.copy(p, dest)
