@@ -554,11 +554,13 @@ class BuildAFaceScene(UIScene):
 
     def _edit_point_at(self, x: float, y: float):
         best, best_d = None, float(POINT_HIT)
-        for region, curve in self.editor.pose.curves.items():
-            if curve.kind != "canvas":
-                continue
+        for region in self.editor.pose.curves:
             canvas = self.editor.rig.region(region).canvas
-            pts = self.panel.canvas_points_px(canvas, curve.points)
+            try:
+                points = self.editor.canvas_points(region)
+            except ValueError:
+                continue
+            pts = self.panel.canvas_points_px(canvas, points)
             d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
             i = int(np.argmin(d))
             if d[i] < best_d:

@@ -12,7 +12,7 @@ import numpy as np
 from engine.history import History
 from engine.pose import D_RANGE, Pose
 from engine.rig import LayoutMismatch
-from engine.solve import check_pose, solve
+from engine.solve import as_kind, check_pose, solve
 
 log = logging.getLogger(__name__)
 
@@ -92,13 +92,23 @@ class FaceEditor:
             points=curve.points,
         )
 
-    def move_point(self, region: str, index: int, point) -> None:
+    def canvas_points(self, region: str) -> np.ndarray:
+        """The region's edit points on its 2D canvas (mesh and billboard curves projected)."""
+        return self.canvas_curve(region).points
+
+    def canvas_curve(self, region: str):
         curve = self.pose.curves[region]
-        self._apply("point_moved", self.pose.with_curve(region, curve.moved(index, point)), region)
+        if curve.kind == "canvas":
+            return curve
+        return as_kind(self.rig, region, curve, "canvas", self.pose)
+
+    def move_point(self, region: str, index: int, point) -> None:
+        """Move one edit point on the canvas (a mesh/billboard curve becomes a canvas curve)."""
+        self._apply("point_moved", self.moved_point_pose(region, index, point), region)
         self.log.record("curve_modified", region=region, index=index, point=np.asarray(point))
 
     def moved_point_pose(self, region: str, index: int, point) -> Pose:
-        return self.pose.with_curve(region, self.pose.curves[region].moved(index, point))
+        return self.pose.with_curve(region, self.canvas_curve(region).moved(index, point))
 
     def erase(self, region: str) -> bool:
         if region not in self.pose.curves:

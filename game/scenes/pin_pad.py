@@ -24,7 +24,7 @@ class PinPadScene(Overlay):
         pw = min(self.px(420), w - 40)
         ph = min(self.px(560), h - 40)
         self.card = pygame.Rect(w // 2 - pw // 2, h // 2 - ph // 2, pw, ph)
-        self.pad = PinPad(self.card.inflate(-40, -40), self.submit, app=self.app)
+        self.pad = PinPad(self.card, self.submit, app=self.app)
         self.ui.add(self.pad)
         b = self.px(72)
         self.button(
@@ -44,6 +44,7 @@ class PinPadScene(Overlay):
             self.app.event_log.record("kiosk_locked_attempt", via="pin")
             self.app.sounds.play("soft")
 
-    def draw_card(self, surface) -> None:
-        img = icon("lock", self.px(44), theme.INK_SOFT)
-        surface.blit(img, img.get_rect(center=(self.card.centerx, self.card.top - self.px(36))))
+    def draw(self, surface) -> None:
+        super().draw(surface)
+        img = icon("lock", self.px(36), theme.INK_SOFT)
+        surface.blit(img, (self.card.x + self.px(22), self.card.y + self.px(22)))

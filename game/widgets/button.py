@@ -115,7 +115,7 @@ class Button(Widget):
         )
         ink = self.ink if self.enabled else theme.INK_SOFT
         label_h = 0
-        if self.label and r.h >= 80:
+        if self.label and r.h >= 80 and (self.icon_name or self.image is not None):
             label_h = max(18, int(r.h * 0.2))
         if self.image is not None:
             img = self.image

@@ -26,8 +26,11 @@ class PinPad(Group):
         self.rect = pygame.Rect(rect)
         self.widgets.clear()
         gap = 14
+        pad = 24
         top = self.rect.y + 90
-        cell = min((self.rect.w - 2 * gap) // 3, (self.rect.bottom - top - 3 * gap) // 4)
+        cell = min(
+            (self.rect.w - 2 * pad - 2 * gap) // 3, (self.rect.bottom - pad - top - 3 * gap) // 4
+        )
         cell = max(64, cell)
         x0 = self.rect.centerx - (3 * cell + 2 * gap) // 2
         keys = ["1", "2", "3", "4", "5", "6", "7", "8", "9", "back", "0", "ok"]

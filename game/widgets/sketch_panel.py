@@ -106,6 +106,19 @@ class SketchPanel:
                 edge = (*theme.GLOW, 230) if is_hot else (*theme.CANVAS_EDGE, 120)
                 pygame.draw.rect(overlay, edge, cr, width=3 if is_hot else 2, border_radius=12)
             img.blit(overlay, (0, 0))
+            # round the corners (the drawing may be an opaque square) and frame it softly
+            mask = pygame.Surface(r.size, pygame.SRCALPHA)
+            theme.rounded(mask, local, (255, 255, 255, 255), 20)
+            img.blit(mask, (0, 0), special_flags=pygame.BLEND_RGBA_MULT)
+            edge = pygame.Surface((r.w * theme.SS, r.h * theme.SS), pygame.SRCALPHA)
+            pygame.draw.rect(
+                edge,
+                theme.PANEL_EDGE,
+                edge.get_rect(),
+                width=3 * theme.SS,
+                border_radius=20 * theme.SS,
+            )
+            img.blit(pygame.transform.smoothscale(edge, r.size), (0, 0))
             cache[key] = img
         return cache[key]
 

@@ -68,7 +68,7 @@ def _rounded_cached(w: int, h: int, color: tuple, radius: int, border: int, bord
         pygame.draw.rect(big, color, inner, border_radius=max(0, radius - border) * SS)
     else:
         pygame.draw.rect(big, color, r, border_radius=radius * SS)
-    return pygame.transform.smoothscale(big, (w, h))
+    return _solid_inside(pygame.transform.smoothscale(big, (w, h)), color, border_color, border)
 
 
 def rounded(surface, rect, color, radius=18, border=0, border_color=PANEL_EDGE, shadow=False):
@@ -94,7 +94,20 @@ def _circle_cached(radius: int, color: tuple, border: int, border_color: tuple):
         pygame.draw.circle(big, color, c, (radius - border) * SS)
     else:
         pygame.draw.circle(big, color, c, radius * SS)
-    return pygame.transform.smoothscale(big, (d, d))
+    return _solid_inside(pygame.transform.smoothscale(big, (d, d)), color, border_color, border)
+
+
+def _solid_inside(img, color, border_color, border):
+    """Smooth-scaling leaves alpha 254 here and there inside an opaque shape, which lets what is
+    beneath shimmer through a big card: make nearly-opaque pixels fully opaque."""
+    opaque = len(color) == 3 or color[3] == 255
+    if border:
+        opaque = opaque and (len(border_color) == 3 or border_color[3] == 255)
+    if opaque:
+        a = pygame.surfarray.pixels_alpha(img)
+        a[a >= 250] = 255
+        del a
+    return img
 
 
 def circle(surface, center, radius, color, border=0, border_color=WHITE):

@@ -236,3 +236,20 @@ def test_every_tap_is_logged(face):
 def test_pose_is_empty_on_entry(face):
     _app, scene = face
     assert scene.editor.pose.same(Pose())
+
+
+def test_a_face_curve_can_be_edited_on_the_panel(face):
+    app, scene = face
+    tap_button(app, scene, "draw_on_face")
+    cam = scene.view.camera
+    p = cam.project(scene.editor.rig.region_neutral("mouth_upper"))[:, :2]
+    ar = scene.avatar_rect
+    drag(app, [(ar.x + x, ar.y + y - 6) for x, y in np.linspace(p[0], p[-1], 12)])
+    assert scene.editor.pose.curves["mouth_upper"].kind != "canvas"
+    before = scene.editor.canvas_points("mouth_upper")
+    canvas = scene.editor.rig.region("mouth_upper").canvas
+    x, y = scene.panel.canvas_points_px(canvas, before)[2]
+    drag(app, line((x, y), (x, y + 30), 6))
+    after = scene.editor.pose.curves["mouth_upper"]
+    assert after.kind == "canvas" and after.points[2, 1] > before[2, 1] + 0.1
+    np.testing.assert_allclose(after.points[[0, 1, 3, 4]], before[[0, 1, 3, 4]], atol=1e-9)

@@ -1,0 +1,224 @@
+"""Mirror, driven headless: a file-backed FrameSource (scikit-image's astronaut, a real photo of
+a smiling face) stands in for the webcam; time is driven through update(dt) (App.step)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.frames import ArraySource, StillSource
+from engine.pose import Pose
+from tests.game.helpers import DT, tap_button
+from tests.game.test_mimic import FlakySource, MeasuredProvider, astronaut_bgr, no_camera, steps
+
+
+@pytest.fixture
+def mapp(make_app):
+    return make_app(provider=MeasuredProvider())
+
+
+def mirror(app, source=None, **kw):
+    from game.scenes.mirror import MirrorScene
+
+    kw.setdefault("calibrate", False)
+    src = source if source is not None else StillSource(astronaut_bgr(), repeat=True)
+    scene = app.push(MirrorScene(app, threaded=False, source=src, **kw))
+    app.step(DT)
+    return scene
+
+
+def events(app, kind):
+    return [e for e in app.event_log.events if e["kind"] == kind]
+
+
+def test_holding_a_match_for_a_second_celebrates(mapp):
+    scene = mirror(mapp, threshold=50)
+    assert scene.target_name == "joy"  # the astronaut smiles
+    steps(mapp, 0.5)
+    assert scene.stage == "play" and scene.score.overall > 55
+    assert scene.status_text() == "Great! Hold it..."
+    assert not events(mapp, "attempt_success")  # not held long enough yet
+    steps(mapp, 1.0)
+    ok = events(mapp, "attempt_success")
+    assert len(ok) == 1 and 1.0 <= ok[0]["time_to_success"] < 1.6
+    assert scene.stage == "celebrate" and scene.status_text() == "You did it!"
+    assert scene.next_button.toggled  # the next face is one tap away
+    end = events(mapp, "attempt_end")[-1]
+    assert end["success"] is True and end["target"] == "joy" and end["emotion"] == "happy"
+    scores = [e for e in events(mapp, "attempt_score") if e["target"] == "joy"]
+    assert len(scores) >= 4  # scores over time, about 4 a second
+    assert all(0 <= e["overall"] <= 100 for e in scores)
+    assert [e["elapsed"] for e in scores] == sorted(e["elapsed"] for e in scores)
+    steps(mapp, 3.1)
+    assert scene.stage == "play"  # the celebration ends by itself
+
+
+def test_a_different_face_does_not_match_and_gets_a_hint(mapp):
+    scene = mirror(mapp, threshold=50)
+    tap_button(mapp, scene, "target_surprise")
+    assert scene.target_name == "surprise"
+    steps(mapp, 2.5)
+    assert scene.score is not None and scene.score.overall < 40
+    assert not events(mapp, "attempt_success")
+    hint = scene.score.hint
+    assert hint is not None and scene.status_text() == hint.text
+    assert hint.feature == "brow_raise" and hint.direction == 1  # surprise: raise your brows
+    # the abandoned joy attempt and the running surprise attempt are both in the log
+    starts = [e["target"] for e in events(mapp, "attempt_start")]
+    assert starts == ["joy", "surprise"]
+    assert events(mapp, "attempt_end")[0]["status"] == "abandoned"
+
+
+def test_no_face_is_a_kind_prompt_never_a_low_score(mapp):
+    wall = np.full((480, 640, 3), 190, np.uint8)
+    scene = mirror(mapp, source=StillSource(wall, repeat=True), threshold=50)
+    steps(mapp, 1.0)
+    assert scene.result is not None and scene.result.gate.value == "no face"
+    assert scene.score is None
+    assert scene.status_text() == "I can't see you. Come in front of the camera!"
+    assert scene.meter.waiting and all(v is None for v in scene.meter.target.values())
+    assert not events(mapp, "attempt_score")
+
+
+def test_a_turned_head_asks_to_look_at_the_camera(mapp):
+    from analysis.pipeline import Analyzer, GateLimits
+    from game.scenes.camera_common import shared_tracker
+
+    def strict():  # the astronaut's head is a few degrees off frontal: beyond these limits
+        return Analyzer(tracker=shared_tracker(), limits=GateLimits(0.5, 0.5, 0.5))
+
+    scene = mirror(mapp, threshold=50, analyzer_factory=strict)
+    steps(mapp, 1.0)
+    assert scene.result.gate.value == "look at the camera"
+    assert scene.score is None and scene.status_text() == "Look at the camera"
+    assert not events(mapp, "attempt_score") and not events(mapp, "attempt_success")
+
+
+def test_camera_unplugged_and_back(mapp):
+    src = FlakySource(astronaut_bgr())
+    scene = mirror(mapp, source=src, threshold=50)
+    steps(mapp, 0.5)
+    assert scene.stage == "play" and scene.score is not None
+    src.unplug()
+    steps(mapp, 1.5)
+    assert scene.stage == "camera"
+    assert scene.status_text() == "The camera went away. Plug it back in and we carry on."
+    assert scene.meter.waiting  # no score while it is away
+    assert not events(mapp, "attempt_success")  # the hold did not run on without a camera
+    src.plug()
+    steps(mapp, 1.5)
+    assert scene.stage in ("play", "celebrate")
+    assert events(mapp, "attempt_success")  # carried on where it was
+    states = [e["state"] for e in events(mapp, "camera_state")]
+    assert states == ["ok", "camera lost", "ok"]
+
+
+def test_no_camera_at_all(mapp):
+    scene = mirror(mapp, source=no_camera())
+    steps(mapp, 0.5)
+    assert scene.stage == "camera"
+    assert scene.status_text() == "I can't find a camera. You can play with a photo!"
+    tap_button(mapp, scene, "back")  # leaving closes the camera thread
+    assert scene.worker.state.value == "closed"
+
+
+def test_calibration_first_then_scores_against_the_calm_face(mapp):
+    # calibrating on the smiling photo makes that smile the neutral: the neutral pose now
+    # matches and the smile does not
+    scene = mirror(mapp, calibrate=True, threshold=50, targets=[("neutral", Pose())])
+    steps(mapp, 0.2)
+    assert scene.stage == "calibrate" and scene.status_text() == "Make a calm face"
+    assert 0 < scene.result.calibration < 1
+    assert scene.score is None and not events(mapp, "attempt_score")
+    steps(mapp, 1.0)
+    assert events(mapp, "calibrated")
+    assert scene.stage in ("play", "celebrate")
+    steps(mapp, 1.5)
+    assert scene.score.overall > 90
+    assert events(mapp, "attempt_success")
+
+
+def test_calibration_can_be_skipped(mapp):
+    scene = mirror(mapp, calibrate=True, threshold=50)
+    steps(mapp, 0.1)
+    tap_button(mapp, scene, "skip_calibration")
+    steps(mapp, 0.5)
+    assert scene.stage == "play" and scene.score.overall > 50  # the prior neutral: joy matches
+    assert events(mapp, "calibration_skipped")
+
+
+def test_timeline_poses_are_targets(mapp):
+    from game.scenes.build_a_face import BuildAFaceScene
+    from game.scenes.mirror import default_targets
+
+    face = mapp.push(BuildAFaceScene(mapp))
+    mapp.step(DT)
+    face.use_preset("sadness")
+    face.save_pose()
+    names = [n for n, _p in default_targets(mapp)]
+    assert names[0] == "timeline:1" and "joy" in names and "neutral" not in names
+
+
+def test_session_emotions_and_difficulty(mapp):
+    from game.scenes.mirror import default_targets
+    from tests.game.test_mimic import FakeRunner
+
+    runner = FakeRunner(False)  # emotions happy, sad, angry, surprised; difficulty 55
+    mapp.state["therapist_session"] = runner
+    assert [n for n, _p in default_targets(mapp)] == ["joy", "sadness", "surprise"]
+    scene = mirror(mapp)
+    assert scene.threshold == 55.0
+    steps(mapp, 2.0)
+    assert ("begin", "mirror", "happy", "joy") in runner.calls
+    assert any(c[0] == "score" for c in runner.calls)
+    assert ("end", True, "done") in runner.calls
+
+
+def test_threaded_worker_keeps_the_ui_free():
+    """The real path: analysis on its own thread; the UI only reads the newest result."""
+    import time
+
+    from game.scenes.camera_common import AnalysisWorker, make_analyzer
+
+    frames = [astronaut_bgr()] * 5
+    worker = AnalysisWorker(ArraySource(frames, loop=True), make_analyzer, max_fps=30)
+    end = time.monotonic() + 20
+    while worker.seq < 10 and time.monotonic() < end:
+        time.sleep(0.01)
+    seq, frame, result = worker.latest()
+    worker.close()
+    assert seq >= 10 and frame is not None and result.gate.value == "ok"
+    assert not worker._thread.is_alive()
+    assert worker.source.state.value == "closed"
+
+
+def test_screenshots(mapp, tmp_path):
+    import os
+    import shutil
+
+    import pygame
+
+    out = tmp_path / "shots"
+    scene = mirror(mapp, threshold=50)
+    steps(mapp, 0.8)
+    mapp.screenshot(out / "mirror_match.png")
+    steps(mapp, 0.9)
+    mapp.screenshot(out / "mirror_celebrate.png")
+    tap_button(mapp, scene, "target_surprise")
+    steps(mapp, 2.0)
+    mapp.screenshot(out / "mirror_hint.png")
+    mapp.pop()
+    wall = np.full((480, 640, 3), 190, np.uint8)
+    mirror(mapp, source=StillSource(wall, repeat=True))
+    steps(mapp, 0.3)
+    mapp.screenshot(out / "mirror_no_face.png")
+    mapp.pop()
+    mirror(mapp, source=no_camera())
+    steps(mapp, 0.3)
+    mapp.screenshot(out / "mirror_no_camera.png")
+    for p in out.iterdir():
+        assert pygame.image.load(str(p)).get_size() == (1280, 720)
+    dest = os.environ.get("BUILDAFACE_SHOTS")
+    if dest:
+        for p in out.iterdir():
+            shutil.copy(p, dest)
