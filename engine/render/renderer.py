@@ -36,9 +36,11 @@ PART_MODE = {
     "tongue": SATIN,
     "hair": SATIN,
 }
-# Ink groups: a line is drawn where neighbouring pixels belong to different groups (0: never a
-# line, e.g. the catch-light sitting on the iris). Skin, lips, nose and blush share one group:
+# Ink groups: a line is drawn where neighbouring pixels belong to different groups (NO_LINE:
+# never, e.g. the catch-light sitting on the iris). Skin, lips, nose and blush share one group:
 # they get lines only where the depth creases (a silhouette), not at their colour borders.
+# The toon pass writes the group as its alpha (code / 255); 0 is the background.
+NO_LINE = 254
 INK_GROUP = {
     "skin": 1,
     "lips": 1,
@@ -48,7 +50,7 @@ INK_GROUP = {
     "eye_white": 2,
     "iris": 3,
     "pupil": 3,
-    "highlight": 0,
+    "highlight": NO_LINE,
     "brow": 4,
     "hair": 5,
     "mouth_interior": 6,
@@ -57,8 +59,7 @@ INK_GROUP = {
     "whisker": 8,
     "lash": 9,
 }
-BACKGROUND_GROUP = 99.0
-BACKGROUND_DEPTH = 100.0
+BACKGROUND_CODE = 0.0
 # Colours for parts a palette leaves out (friendly defaults, never magenta).
 DEFAULT_COLORS = {
     "skin": (0.98, 0.80, 0.66),
@@ -144,37 +145,39 @@ def _unpremultiply(img: np.ndarray) -> None:
 
 
 class _Target:
-    """An offscreen render target: the toon pass's colour + ink data + depth (multisampled
-    when ``samples`` > 1, then resolved into textures), and an RGBA8 output for readback."""
+    """An offscreen render target: the toon pass's colour (alpha = ink-group code) + depth
+    (multisampled when ``samples`` > 1, then resolved into textures), and an RGBA8 output for
+    readback."""
 
     def __init__(self, ctx, width: int, height: int, samples: int, output: bool = True):
         self.size = (int(width), int(height))
         self.samples = samples
+        self.scale = 1  # supersampling factor of the renders made with it
         w, h = self.size
         nearest = import_moderngl().NEAREST
         self._objects = []
         keep = self._objects.append
         self.color = ctx.texture((w, h), 4)
-        self.data = ctx.texture((w, h), 2, dtype="f2")
-        for tex in (self.color, self.data):
+        self.depth = ctx.depth_texture((w, h))
+        self.depth.compare_func = ""
+        for tex in (self.color, self.depth):
             tex.filter = (nearest, nearest)
             tex.repeat_x = tex.repeat_y = False
             keep(tex)
         if samples > 1:
             color = ctx.renderbuffer((w, h), 4, samples=samples)
-            data = ctx.renderbuffer((w, h), 2, samples=samples, dtype="f2")
             depth = ctx.depth_renderbuffer((w, h), samples=samples)
-            self.resolve = ctx.framebuffer(color_attachments=[self.color, self.data])
+            keep(color)
+            keep(depth)
+            self.resolve = ctx.framebuffer(
+                color_attachments=[self.color], depth_attachment=self.depth
+            )
             keep(self.resolve)
         else:
-            color, data = self.color, self.data
-            depth = ctx.depth_renderbuffer((w, h))
+            color, depth = self.color, self.depth
             self.resolve = None
-        self.scene = ctx.framebuffer(color_attachments=[color, data], depth_attachment=depth)
-        self.data_only = ctx.framebuffer(color_attachments=[data])
-        for obj in (color, data, depth, self.scene, self.data_only):
-            if obj not in self._objects:
-                keep(obj)
+        self.scene = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+        keep(self.scene)
         self.output = None
         if output:
             self.output = ctx.framebuffer(color_attachments=[ctx.renderbuffer((w, h), 4)])
@@ -182,8 +185,8 @@ class _Target:
             keep(self.output)
 
     def clear(self, background) -> None:
-        self.scene.clear(*background, depth=1.0)
-        self.data_only.clear(BACKGROUND_DEPTH, BACKGROUND_GROUP, 0.0, 0.0)
+        r, g, b, _a = background
+        self.scene.clear(r, g, b, BACKGROUND_CODE, depth=1.0)
 
     def resolve_scene(self, ctx) -> None:
         if self.resolve is not None:
@@ -384,7 +387,7 @@ class Renderer:
             palette[i] = character.palette.get(name, DEFAULT_COLORS[name])
         self._palette = palette
         self._modes = np.array([PART_MODE.get(p, TOON) for p in PARTS], np.int32)
-        self._groups = np.array([INK_GROUP.get(p, 1) for p in PARTS], np.float32)
+        self._groups = np.array([INK_GROUP.get(p, 1) for p in PARTS], np.float32) / 255.0
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         self._bounds = np.array([lo, hi])
         self._region_masks: dict[str, np.ndarray] = {}
@@ -518,15 +521,17 @@ class Renderer:
         w, h = size
         self._set(prog, "u_screen", (2.0 / w, 2.0 / h, float(proj[0, 0]), float(proj[1, 1])))
         head = float(np.linalg.norm(self._bounds[1] - self._bounds[0]))
-        self._set(prog, "u_depth", (float(proj[2, 2]), float(proj[2, 3]), 1.0 / head))
+        self._depth_params = (float(proj[2, 2]), float(proj[2, 3]), 1.0 / head)
         if highlight is not None:
             self._set(prog, "u_mask", self._mask(highlight))
             self._set(prog, "u_glow_color", (*GLOW_COLOR, 0.55))
 
-    def _line_width(self, size) -> int:
+    def _line_width(self, size, scale: int = 1) -> int:
+        """Ink tap distance in target pixels (the line is about twice as wide); ``scale`` is
+        the supersampling factor, so a still's lines match the output size."""
         if self.line_px is not None:
-            return max(1, int(self.line_px))
-        return max(1, round(min(size) / 480))
+            return max(1, int(self.line_px)) * scale
+        return max(1, round(min(size) / scale / 480)) * scale
 
     def _toon_pass(self, target: _Target, camera, highlight, flip, background) -> None:
         mgl = self.moderngl
@@ -544,7 +549,13 @@ class Renderer:
         target.resolve_scene(ctx)
 
     def _ink_pass(
-        self, target: _Target, origin=(0, 0), blend: bool = False, scissor=None, straight=True
+        self,
+        target: _Target,
+        origin=(0, 0),
+        blend: bool = False,
+        scissor=None,
+        straight=True,
+        bg_alpha: float = 1.0,
     ) -> None:
         mgl = self.moderngl
         ctx = self.ctx
@@ -555,10 +566,12 @@ class Renderer:
         vao = self._vao("ink", False)
         prog = vao.program
         target.color.use(0)
-        target.data.use(1)
+        target.depth.use(1)
         self._set(prog, "u_color", 0)
-        self._set(prog, "u_data", 1)
-        self._set(prog, "u_width", self._line_width(target.size))
+        self._set(prog, "u_depth", 1)
+        self._set(prog, "u_depth_params", self._depth_params)
+        self._set(prog, "u_bg_alpha", float(bg_alpha))
+        self._set(prog, "u_width", self._line_width(target.size, target.scale))
         self._set(prog, "u_ink", INK)
         self._set(prog, "u_crease", CREASE)
         self._set(prog, "u_origin", (int(origin[0]), int(origin[1])))
@@ -600,7 +613,11 @@ class Renderer:
         if box is not None:
             bx, by, bw, bh = box
             self._ink_pass(
-                target, origin=(x, y), blend=background is None, scissor=(x + bx, y + by, bw, bh)
+                target,
+                origin=(x, y),
+                blend=background is None,
+                scissor=(x + bx, y + by, bw, bh),
+                bg_alpha=bg[3],
             )
 
     def render(
@@ -626,6 +643,7 @@ class Renderer:
         ss = self.supersample
         w, h = size
         target = self._target(key, (w * ss, h * ss), samples=samples)
+        target.scale = ss
         if camera is not None and ss > 1:
             camera = camera.resized(w * ss, h * ss)
         img = self._render_to(target, joints, camera, highlight, background, straight=ss == 1)
@@ -653,7 +671,7 @@ class Renderer:
             # what the ink pass does not touch is background
             out.clear(*((bg if bg[3] > 0 else (0.0,) * 4) if straight else premultiplied))
         if box is not None:
-            self._ink_pass(target, scissor=box, straight=straight)
+            self._ink_pass(target, scissor=box, straight=straight, bg_alpha=bg[3])
         return target.read()
 
     def _screen_box(self, camera: Camera, size, flip: bool):
@@ -668,7 +686,7 @@ class Renderer:
             return (0, 0, *size)
         px = camera.project(corners)
         w, h = size
-        pad = 2 * self._line_width(size) + 2
+        pad = 2 * self._line_width(size) + 4
         x0 = int(np.floor(px[:, 0].min())) - pad
         x1 = int(np.ceil(px[:, 0].max())) + pad
         y0 = int(np.floor(px[:, 1].min())) - pad

@@ -1,6 +1,7 @@
 // Toon pass, fragment stage: 3 light bands with tinted shadows, a soft rim, glossy eyes with a
 // sharp catch-light, an unlit dark mouth interior, per-part colours, the region highlight.
-// A second output carries (linear depth / head size, ink group) for the ink-line pass.
+// Alpha carries the part's ink-group code (n/255) for the ink pass; the ink pass turns it back
+// into coverage (one colour attachment is cheaper than two on llvmpipe).
 in vec3 v_normal;
 flat in int v_part;
 #if HIGHLIGHT
@@ -10,15 +11,13 @@ uniform vec4 u_glow_color;  // rgb, strength
 
 uniform vec3 u_palette[NUM_PARTS];
 uniform int u_mode[NUM_PARTS];     // 0 toon, 1 glossy (eyes), 2 unlit dark, 3 emissive, 4 satin
-uniform float u_group[NUM_PARTS];  // ink group: a line is drawn where the group changes
+uniform float u_group[NUM_PARTS];  // ink-group code / 255: a line where the code changes
 uniform vec3 u_light;              // unit direction towards the key light, view space
 uniform vec3 u_fill;               // unit direction towards the fill light, view space
 uniform vec3 u_shadow_tint;
 uniform vec4 u_screen;             // 2/width, 2/height, proj[0][0], proj[1][1]
-uniform vec3 u_depth;              // proj[2][2], proj[2][3], 1/head size
 
-layout(location = 0) out vec4 f_color;
-layout(location = 1) out vec2 f_data;
+out vec4 f_color;
 
 float band(float x, float edge) {
     return smoothstep(edge - 0.025, edge + 0.025, x);
@@ -60,7 +59,5 @@ void main() {
 #if HIGHLIGHT
     color = mix(color, u_glow_color.rgb, clamp(v_glow, 0.0, 1.0) * u_glow_color.a);
 #endif
-    f_color = vec4(color, 1.0);
-    float z_ndc = gl_FragCoord.z * 2.0 - 1.0;
-    f_data = vec2(u_depth.y / (z_ndc + u_depth.x) * u_depth.z, u_group[v_part]);
+    f_color = vec4(color, u_group[v_part]);
 }

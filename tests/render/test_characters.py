@@ -1,0 +1,91 @@
+"""The shipped characters through the renderer: every character, front and three-quarter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.render.conftest import changed, posed_joints
+
+content = pytest.importorskip("content")
+IDS = list(content.shipped_ids()) if hasattr(content, "shipped_ids") else []
+SIZE = (224, 224)
+BG = (0.9, 0.94, 0.98, 1.0)
+
+pytestmark = pytest.mark.skipif(not IDS, reason="content/ ships no characters yet")
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return {i: content.load_character(i) for i in IDS}
+
+
+@pytest.fixture(scope="module")
+def crender(ctx, shipped):
+    from engine.render import Renderer
+
+    r = Renderer(ctx, shipped[IDS[0]], size=SIZE, samples=0)
+    yield r
+    r.release()
+
+
+def _fg(img):
+    ref = np.array([round(c * 255) for c in BG], np.int16)
+    return (np.abs(img.astype(np.int16) - ref) > 8).any(axis=2)
+
+
+def _y(camera, point) -> float:
+    return float(camera.project(np.atleast_2d(point))[0, 1])
+
+
+@pytest.mark.parametrize("cid", IDS)
+def test_character_renders_centred_in_both_views(crender, shipped, cid):
+    from engine.render import portrait_camera
+
+    crender.set_character(shipped[cid])
+    for view in ("front", "three-quarter"):
+        cam = portrait_camera(crender.bounds, view, *SIZE, zoom=1.3)
+        img = crender.render(None, cam, background=BG)
+        fg = _fg(img)
+        assert 0.2 < fg.mean() < 0.95, (view, fg.mean())
+        ys, xs = np.nonzero(fg)
+        assert abs(xs.mean() - SIZE[0] / 2) < 0.1 * SIZE[0]
+        assert abs(ys.mean() - SIZE[1] / 2) < 0.1 * SIZE[1]
+        assert np.array_equal(img, crender.render(None, cam, background=BG))
+
+
+@pytest.mark.parametrize("cid", IDS)
+def test_mouth_and_brow_poses_change_only_their_part_of_the_face(crender, shipped, cid):
+    character = shipped[cid]
+    crender.set_character(character)
+    cam = crender.front_camera()
+    neutral = crender.render(None, cam, background=BG)
+    sem = character.semantic_points()
+    opened = crender.render(posed_joints(character.rig, "mouth_lower", 0.45), cam, background=BG)
+    diff = changed(neutral, opened)
+    assert diff.sum() > 30
+    assert np.nonzero(diff)[0].min() > _y(cam, sem["nose_tip"])
+    raised = posed_joints(character.rig, "brow_L", -0.45)
+    diff = changed(neutral, crender.render(raised, cam, background=BG))
+    assert diff.sum() > 20
+    eye_top = min(_y(cam, sem["eye_top_L"]), _y(cam, sem["eye_top_R"]))
+    assert np.nonzero(diff)[0].max() < eye_top
+
+
+@pytest.mark.parametrize("cid", IDS)
+def test_pick_and_highlight_on_a_shipped_character(crender, shipped, cid):
+    character = shipped[cid]
+    crender.set_character(character)
+    cam = crender.front_camera()
+    crender.render(None, cam, background=BG)
+    rig = character.rig
+    for region in ("brow_L", "mouth_lower", "nose"):
+        joint = rig.region_joints[region][len(rig.region_joints[region]) // 2]
+        px, py = cam.project(np.atleast_2d(rig.neutral[joint]))[0, :2]
+        hit = crender.pick(cam, px, py)
+        assert hit is not None and hit.region == region, (region, hit)
+    plain = crender.render(None, cam, background=BG)
+    lit = crender.render(None, cam, highlight="mouth_lower", background=BG)
+    ys, _ = np.nonzero(changed(plain, lit, 10))
+    assert len(ys) > 20
+    assert ys.min() > _y(cam, character.semantic_points()["nose_tip"])
