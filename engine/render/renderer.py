@@ -85,7 +85,7 @@ SHADOW_TINT = (0.74, 0.66, 0.80)  # shadows lean cool and violet, as in cartoons
 KEY_LIGHT = (-0.45, 0.55, 0.70)  # view space: from the upper left, in front
 FILL_LIGHT = (0.7, -0.1, 0.6)
 SKINNING_MODES = ("auto", "gpu", "cpu")
-CREASE = (0.012, 0.03)  # depth-Laplacian thresholds for crease lines, in head sizes
+CREASE = (0.025, 0.05)  # depth-Laplacian thresholds for crease lines, in head sizes
 
 
 @dataclass(frozen=True, eq=False)

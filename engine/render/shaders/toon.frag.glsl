@@ -50,9 +50,9 @@ void main() {
             float facing = max(dot(n, v), 0.0);
             float rim = smoothstep(0.6, 0.95, 1.0 - facing) * (0.3 + 0.7 * mid);
             color = mix(color, min(base * 1.3 + 0.1, vec3(1.0)), 0.5 * rim);
-            if (mode == 4) {
+            if (mode == 4) {  // satin: a soft, tinted sheen (hair, lips, tongue)
                 float h = dot(n, normalize(u_light + v));
-                color = mix(color, vec3(1.0), 0.3 * smoothstep(0.92, 0.94, h));
+                color = mix(color, min(base * 1.5 + 0.15, vec3(1.0)), 0.35 * smoothstep(0.9, 0.96, h));
             }
         }
     }
