@@ -195,3 +195,29 @@ def test_animate_bad_output_name(tmp_path, fake_content, capsys):
         == 2
     )
     assert ".gif or .mp4" in capsys.readouterr().err
+
+
+def _shipped():
+    try:
+        import content
+
+        return list(content.shipped_ids())
+    except (ImportError, AttributeError):
+        return []
+
+
+@pytest.mark.skipif(not _shipped(), reason="content/ ships no characters yet")
+def test_render_and_retarget_shipped_characters_with_presets(tmp_path, capsys):
+    ids = _shipped()
+    neutral, joy = tmp_path / "n.png", tmp_path / "joy.png"
+    args = ["--character", ids[0], "--size", "128x128", "--samples", "0"]
+    assert main(["render", *args, "--pose", "neutral", "--out", str(neutral)]) == 0
+    assert main(["render", *args, "--pose", "joy", "--out", str(joy)]) == 0
+    a, b = _png(neutral).astype(int), _png(joy).astype(int)
+    assert (np.abs(a - b).max(axis=2) > 30).sum() > 30  # the preset changed the face
+    assert main(["render", *args, "--pose", "glee", "--out", str(joy)]) == 2
+    err = capsys.readouterr().err
+    assert "no preset 'glee'" in err and "joy" in err
+    sheet = tmp_path / "retarget.png"
+    assert main(["retarget", "--pose", "surprise", "--size", "64x64", "--out", str(sheet)]) == 0
+    assert _png(sheet).shape[1] == 64 * len(ids)
