@@ -201,12 +201,35 @@ class AvatarView:
             return None
         return getattr(hit, "region", None) if hit is not None else None
 
-    def thumbnail(self, joints, size=(160, 160)) -> pygame.Surface:
-        try:
-            img = self._renderer.thumbnail(np.asarray(joints, np.float64), size)
-        except TypeError:
-            img = self._renderer.thumbnail(np.asarray(joints, np.float64), size=size)
-        return rgba_to_surface(img)
+    def thumbnail(self, joints, size=(160, 160), crop: bool = True) -> pygame.Surface:
+        """A front render of ``joints`` filling ``size``: rendered at 2× and cropped to the
+        head with a small margin (``crop``), so small thumbnails stay crisp and big."""
+        w, h = int(size[0]), int(size[1])
+        if not crop:
+            return rgba_to_surface(self._renderer.thumbnail(np.asarray(joints, np.float64), (w, h)))
+        img = self._renderer.thumbnail(np.asarray(joints, np.float64), (2 * w, 2 * h))
+        return rgba_to_surface(crop_to_content(img, w / h))
+
+
+def crop_to_content(img: np.ndarray, aspect: float = 1.0, margin: float = 0.06) -> np.ndarray:
+    """The part of an RGBA image (h, w, 4) holding non-transparent pixels, grown to ``aspect``
+    (w/h) with a ``margin`` (fraction of the size); the whole image when it is empty."""
+    alpha = img[..., 3] > 8
+    if not alpha.any():
+        return img
+    ys, xs = np.nonzero(alpha)
+    y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
+    ch, cw = (y1 - y0) * (1 + 2 * margin), (x1 - x0) * (1 + 2 * margin)
+    if cw / ch < aspect:
+        cw = ch * aspect
+    else:
+        ch = cw / aspect
+    cy, cx = (y0 + y1) / 2, (x0 + x1) / 2
+    h, w = img.shape[:2]
+    cw, ch = min(cw, w), min(ch, h)
+    xa = int(round(min(max(cx - cw / 2, 0), w - cw)))
+    ya = int(round(min(max(cy - ch / 2, 0), h - ch)))
+    return np.ascontiguousarray(img[ya : ya + int(round(ch)), xa : xa + int(round(cw))])
 
 
 # --- a demo provider: the renderer's synthetic face, for tests and screenshots without content ---

@@ -122,7 +122,7 @@ class BuildAFaceScene(UIScene):
         # avatar overlays
         ar = self.avatar_rect
         self.front_button = self.button(
-            pygame.Rect(ar.x + m, ar.bottom - m - b, b, b),
+            pygame.Rect(ar.right - m - b, ar.y + m, b, b),
             "face_front",
             self.face_front,
             name="face_front",

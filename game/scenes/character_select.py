@@ -75,6 +75,7 @@ class CharacterSelectScene(UIScene):
         side = int(min((avail_w - (cols - 1) * m) / cols, (avail_h - (rows - 1) * m) / rows, 320))
         thumbs = thumbnails(self.app, max(64, side - 20))
         x0 = w // 2 - (cols * side + (cols - 1) * m) // 2
+        top = max(top, (h - rows * side - (rows - 1) * m) // 2)
         self.tiles = {}
         for i, (cid, ch) in enumerate(chars.items()):
             r = pygame.Rect(

@@ -27,10 +27,25 @@ def render_frames(view, editor, timeline, fps=EXPORT_FPS, size=EXPORT_SIZE) -> l
     n = max(1, int(round(once.duration * fps)) + 1)
     bg = np.array(theme.AVATAR_BG, np.float64)
     frames = []
+    # one framing for the whole clip (the head fills it; a per-frame crop would jitter)
+    big = 2 * size
+    neutral = view.thumbnail(editor.rig.neutral, (big, big), crop=False)
+    alpha = pygame.surfarray.pixels_alpha(neutral).T
+    ys, xs = np.nonzero(alpha > 8)
+    if len(ys):
+        side = int(max(np.ptp(ys), np.ptp(xs)) * 1.25)
+        cy, cx = (ys.min() + ys.max()) // 2, (xs.min() + xs.max()) // 2
+        x0 = int(np.clip(cx - side // 2, 0, big - side))
+        y0 = int(np.clip(cy - side // 2, 0, big - side))
+        box = pygame.Rect(x0, y0, min(side, big), min(side, big))
+    else:
+        box = pygame.Rect(0, 0, big, big)
+    del alpha
     for i in range(n):
         pose = once.sample(i / fps, editor.rig)
         joints = editor.joints_for(pose)
-        surf = view.thumbnail(joints, (size, size))
+        full = view.thumbnail(joints, (big, big), crop=False)
+        surf = pygame.transform.smoothscale(full.subsurface(box), (size, size))
         rgba = pygame.surfarray.pixels3d(surf).transpose(1, 0, 2).astype(np.float64)
         alpha = pygame.surfarray.pixels_alpha(surf).T[..., None] / 255.0
         frames.append((rgba * alpha + bg * (1 - alpha)).astype(np.uint8))
