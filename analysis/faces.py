@@ -39,6 +39,7 @@ class Face:
     layout: str
     points: np.ndarray
     detected: bool = False
+    confidence: float = 1.0  # the detector's score when it was last detected (dlib: ~0..3)
 
     @property
     def width(self) -> float:
@@ -69,16 +70,18 @@ class DlibDetector:
         self._detector = dlib.get_frontal_face_detector()
         self.upsample = upsample
         self.max_width = max_width
+        self.last_scores = np.zeros(0)  # the detector's confidence per box of the last detect()
 
     def detect(self, grey: np.ndarray) -> np.ndarray:
         scale = 1.0
         if self.max_width and grey.shape[1] > self.max_width:
             scale = self.max_width / grey.shape[1]
             grey = cv2.resize(grey, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
-        rects = self._detector(np.ascontiguousarray(grey), self.upsample)
+        rects, scores, _ = self._detector.run(np.ascontiguousarray(grey), self.upsample, 0.0)
         boxes = np.array(
             [[r.left(), r.top(), r.right(), r.bottom()] for r in rects], dtype=np.float64
         ).reshape(-1, 4)
+        self.last_scores = np.asarray(scores, dtype=np.float64).reshape(-1)
         return boxes / scale
 
 
@@ -104,15 +107,22 @@ class DlibLandmarker:
         return np.array([(p.x, p.y) for p in shape.parts()], dtype=np.float64)
 
 
-def pick_face(boxes: np.ndarray, width: int, height: int) -> int:
+CONFIDENT = 0.5  # detector scores at or above this count fully when picking a face
+
+
+def pick_face(boxes: np.ndarray, width: int, height: int, scores: np.ndarray | None = None) -> int:
     """Index of the face to follow among boxes (K, 4): the largest, weighed down by distance
-    from the frame centre (a face at a corner needs to be ~1.5x larger to win)."""
+    from the frame centre (a face at a corner needs to be ~1.5x larger to win) and, given the
+    detector's scores (K,), by low confidence (a weak hit on a shirt pattern loses to a face)."""
     b = np.asarray(boxes, dtype=np.float64)
     area = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
     centre = 0.5 * (b[:, :2] + b[:, 2:])
     off = np.hypot(centre[:, 0] - width / 2, centre[:, 1] - height / 2)
     off /= 0.5 * np.hypot(width, height)
-    return int(np.argmax(area * (1.0 - 0.35 * off)))
+    weight = area * (1.0 - 0.35 * off)
+    if scores is not None and len(scores) == len(b):
+        weight = weight * np.clip(np.asarray(scores, dtype=np.float64) / CONFIDENT, 0.02, 1.0)
+    return int(np.argmax(weight))
 
 
 def iou(a: np.ndarray, b: np.ndarray) -> float:
@@ -172,7 +182,8 @@ class FaceTracker:
         boxes = self.detector.detect(grey)
         if len(boxes) == 0:
             return None
-        return boxes[pick_face(boxes, grey.shape[1], grey.shape[0])]
+        scores = getattr(self.detector, "last_scores", None)
+        return boxes[pick_face(boxes, grey.shape[1], grey.shape[0], scores)]
 
     def _verify(self, grey: np.ndarray, box: np.ndarray) -> np.ndarray | None:
         """The detector's box near ``box``, looked for in a window ~2.4x the face, scaled so the
@@ -302,19 +313,18 @@ class FaceTracker:
         self._misses = 0
 
     def detect_all(self, frame: np.ndarray) -> list[Face]:
-        """Every face in a still image (no tracking state touched), largest first."""
-        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
+        """Every face in a still image (no tracking state touched), most confident first."""
+        from analysis.frames import as_bgr
+
+        frame = as_bgr(frame)
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+        boxes = self.detector.detect(grey)
+        scores = getattr(self.detector, "last_scores", None)
+        if scores is None or len(scores) != len(boxes):
+            scores = np.ones(len(boxes))
         faces = []
-        for box in self.detector.detect(grey):
+        for box, score in sorted(zip(boxes, scores, strict=True), key=lambda bs: -bs[1]):
             lm = self.landmarker.landmarks(frame, grey, box)
-            faces.append(
-                Face(
-                    box,
-                    lm,
-                    self.landmarker.layout,
-                    semantic_points(lm, self.landmarker.layout),
-                    True,
-                )
-            )
-        faces.sort(key=lambda f: -f.width)
+            layout = self.landmarker.layout
+            faces.append(Face(box, lm, layout, semantic_points(lm, layout), True, float(score)))
         return faces

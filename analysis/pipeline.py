@@ -24,6 +24,7 @@ from analysis.avatar import Target
 from analysis.faces import Face, FaceTracker
 from analysis.features import Calibration, Neutral, as_dict, raw_features
 from analysis.filters import OneEuroFilter
+from analysis.frames import as_bgr
 from analysis.headpose import HeadPose, head_pose
 from analysis.scoring import Score, compare
 
@@ -170,11 +171,12 @@ class Analyzer:
         return None if frame is None else self.process(frame, t)
 
     def process(self, frame: np.ndarray, t: float | None = None) -> FrameResult:
-        """Analyze one BGR (H, W, 3) or grey (H, W) uint8 frame taken at time ``t`` seconds."""
+        """Analyze one BGR (H, W, 3) frame taken at time ``t`` seconds (grey, BGRA and float
+        images are converted first)."""
         self._frames += 1
         t = float(self._frames / self._fps_guess if t is None else t)
-        if frame.ndim == 2:
-            frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+        if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3:
+            frame = as_bgr(frame)
         grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
         face = self.tracker.update(frame, grey)
         if face is None:

@@ -193,9 +193,12 @@ def run_analyze(args: argparse.Namespace) -> int:
         faces = tracker.detect_all(image)
         result = analyze_image(image, tracker, classifier=classifier)
         if args.json:
-            print(
-                json.dumps({"input": str(path), "faces": len(faces), **result.as_dict()}, indent=2)
-            )
+            boxes = [
+                {"box": [round(float(v), 1) for v in f.box], "confidence": round(f.confidence, 3)}
+                for f in faces
+            ]
+            info = {"input": str(path), "faces": len(faces), "all_faces": boxes}
+            print(json.dumps({**info, **result.as_dict()}, indent=2))
         else:
             print(f"{path}: {len(faces)} face(s)")
             _print_result(result)

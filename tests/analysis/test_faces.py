@@ -128,4 +128,65 @@ def test_the_largest_most_central_face_is_followed(tracker, astronaut_bgr):
     assert pick_face(boxes, 640, 480) == 1  # same size: the central one
     boxes[0] = [0, 0, 200, 200]
     assert pick_face(boxes, 640, 480) == 0  # much larger wins
+    # ...unless the detector is barely sure of it (a pattern on a shirt)
+    assert pick_face(boxes, 640, 480, scores=np.array([0.05, 1.4, 1.2])) == 1
     assert iou(boxes[1], boxes[1]) == 1.0 and iou(boxes[1], boxes[2]) == 0.0
+
+
+def test_a_webcam_stand_in_through_the_live_pipeline(tracker, astronaut_bgr):
+    """A fake capture device delivering the recorded sequence, read on the webcam's thread and
+    polled by the Analyzer like the game does."""
+    import time
+
+    from analysis.frames import SourceState, WebcamSource
+
+    frames, _, _ = moving_sequence(astronaut_bgr, steps=10)
+
+    class Capture:
+        def __init__(self, device):
+            self.i = 0
+
+        def isOpened(self):
+            return True
+
+        def set(self, prop, value):
+            return True
+
+        def read(self):
+            time.sleep(0.01)
+            self.i += 1
+            return True, frames[self.i % len(frames)]
+
+        def release(self):
+            pass
+
+    camera = WebcamSource(0, capture_factory=Capture)
+    analyzer = Analyzer(tracker, mirrored=True)
+    analyzer.set_target(analyzer_target())
+    results = []
+    try:
+        end = time.monotonic() + 5.0
+        while len(results) < 5 and time.monotonic() < end:
+            r = analyzer.poll(camera, time.monotonic())
+            if r is not None:
+                results.append(r)
+            else:
+                time.sleep(0.002)
+        assert camera.state is SourceState.OK
+    finally:
+        camera.close()
+    assert len(results) == 5
+    assert all(r.gate is Gate.OK and r.score is not None for r in results)
+    assert 0 <= results[-1].score.overall <= 100
+
+
+def test_float_and_grey_frames_are_accepted_and_weak_detections_lose(tracker, astronaut_bgr):
+    grey = astronaut_bgr.mean(axis=2) / 255.0  # float in [0, 1]
+    # in this grey version dlib also fires weakly (score ~0.06) on the patch of her suit,
+    # a larger box than her face: the confident face must still be the one followed
+    faces = tracker.detect_all(grey)
+    assert len(faces) == 2 and faces[0].confidence > 1.0 > 0.5 > faces[1].confidence
+    result = analyze_image(grey, tracker)
+    assert result.gate is Gate.OK
+    np.testing.assert_allclose(result.face.box, faces[0].box)
+    assert result.face.box[1] < 150  # her face, not the suit
