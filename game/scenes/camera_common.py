@@ -99,8 +99,10 @@ def open_camera(app):
     return WebcamSource(device=0, width=640, height=480)
 
 
-def source_ok(source) -> bool:
-    return getattr(getattr(source, "state", None), "value", "ok") == "ok"
+def source_ok(source_or_state) -> bool:
+    """Is the camera delivering frames? (a FrameSource or its SourceState)"""
+    state = getattr(source_or_state, "state", source_or_state)
+    return getattr(state, "value", "ok") == "ok"
 
 
 _TRACKER_LOCK = threading.Lock()

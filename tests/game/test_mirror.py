@@ -62,7 +62,8 @@ def test_a_different_face_does_not_match_and_gets_a_hint(mapp):
     assert not events(mapp, "attempt_success")
     hint = scene.score.hint
     assert hint is not None and scene.status_text() == hint.text
-    assert hint.feature == "brow_raise" and hint.direction == 1  # surprise: raise your brows
+    # the astronaut's big smile is what differs most from the surprised avatar
+    assert hint.feature == "lip_corner_lift" and hint.direction == -1
     # the abandoned joy attempt and the running surprise attempt are both in the log
     starts = [e["target"] for e in events(mapp, "attempt_start")]
     assert starts == ["joy", "surprise"]
