@@ -86,9 +86,11 @@ def coarser(character, triangles: int):
         fixed = full - variable
         if fixed >= triangles or variable <= 0:
             return None
-        scale = float(np.sqrt(max(triangles - fixed, 1.0) / variable)) * 0.97
+        # below a fifth of the grid the generator's thin pieces degenerate
+        scale = max(0.2, float(np.sqrt(max(triangles - fixed, 1.0) / variable)) * 0.97)
         small = _regenerated(character, scale)
-        return small if len(small.mesh.faces) <= triangles else None
+        ok = np.isfinite(small.mesh.vertices).all()
+        return small if ok and len(small.mesh.faces) <= 1.05 * triangles else None
     except Exception as exc:  # not a generated character, or an older generator
         log.warning("could not make a coarser %s (%s)", character.id, exc)
         return None
@@ -100,7 +102,7 @@ def at_triangles(base, triangles: int):
 
     if len(base.mesh.faces) > triangles * 1.05:
         small = coarser(base, triangles)
-        if small is not None and len(small.mesh.faces) <= triangles:
+        if small is not None:
             return scaled_character(small, triangles)
     return scaled_character(base, triangles)
 

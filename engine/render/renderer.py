@@ -326,6 +326,11 @@ class Renderer:
         vertices = np.asarray(mesh.vertices, np.float64)
         faces = np.asarray(mesh.faces, np.int64)
         parts = np.asarray(character.parts, np.int32)
+        if not np.isfinite(vertices).all():
+            bad = int((~np.isfinite(vertices).all(axis=1)).sum())
+            raise ValueError(f"character {character.id!r}: {bad} mesh vertices are not finite")
+        if len(parts) and (parts.min() < 0 or parts.max() >= len(PARTS)):
+            raise ValueError(f"character {character.id!r}: part ids must be 0..{len(PARTS) - 1}")
         if parts.shape != (len(vertices),):
             raise ValueError(
                 f"parts must be one id per vertex ({len(vertices)}), got {parts.shape}"
@@ -685,6 +690,8 @@ class Renderer:
         if (depth >= -1e-9).any():  # a corner behind the eye: no safe box
             return (0, 0, *size)
         px = camera.project(corners)
+        if not np.isfinite(px).all():
+            return (0, 0, *size)
         w, h = size
         pad = 2 * self._line_width(size) + 4
         x0 = int(np.floor(px[:, 0].min())) - pad

@@ -220,3 +220,21 @@ def test_set_character_switches_mesh(ctx, face):
 def test_bad_joints_shape_is_a_clear_error(renderer):
     with pytest.raises(ValueError, match="joints must have shape"):
         renderer.render(np.zeros((3, 3)))
+
+
+def test_broken_meshes_are_refused_with_a_message(ctx, face):
+    import dataclasses
+
+    import trimesh
+
+    from engine.render import Renderer
+
+    verts = np.array(face.mesh.vertices)
+    verts[5] = np.nan
+    broken = dataclasses.replace(face, mesh=trimesh.Trimesh(verts, face.mesh.faces, process=False))
+    with pytest.raises(ValueError, match="1 mesh vertices are not finite"):
+        Renderer(ctx, broken, size=(32, 32))
+    parts = np.array(face.parts)
+    parts[0] = 99
+    with pytest.raises(ValueError, match="part ids"):
+        Renderer(ctx, dataclasses.replace(face, parts=parts), size=(32, 32))
