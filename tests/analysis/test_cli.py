@@ -72,10 +72,8 @@ def test_a_refused_model_warns_and_the_dlib_path_answers(astronaut_png, tmp_path
 
 @pytest.fixture
 def shipped_presets():
-    content = pytest.importorskip("content")
-    missing = [n for n in content.PRESETS if not content.preset_path(n).exists()]
-    if missing:  # TEMPORARY while content/poses is being authored (issue 3)
-        pytest.skip(f"preset pose files not written yet: {', '.join(missing)}")
+    import content
+
     return content
 
 

@@ -3,11 +3,10 @@
 import numpy as np
 import pytest
 
-content = pytest.importorskip("content")
-
-from analysis.avatar import AvatarFeatures  # noqa: E402
-from analysis.features import FEATURE_INDEX  # noqa: E402
-from analysis.scoring import compare  # noqa: E402
+import content
+from analysis.avatar import AvatarFeatures
+from analysis.features import FEATURE_INDEX
+from analysis.scoring import compare
 
 F = FEATURE_INDEX
 CHARACTERS = content.shipped_ids()
@@ -15,9 +14,6 @@ CHARACTERS = content.shipped_ids()
 
 @pytest.fixture(scope="module")
 def presets():
-    missing = [n for n in content.PRESETS if not content.preset_path(n).exists()]
-    if missing:  # TEMPORARY while content/poses is being authored (issue 3)
-        pytest.skip(f"preset pose files not written yet: {', '.join(missing)}")
     return {name: content.load_preset(name) for name in content.PRESETS}
 
 
@@ -31,7 +27,7 @@ def rel(avatar, presets, name):
 
 
 def test_there_are_characters_and_the_seven_presets():
-    assert len(CHARACTERS) >= 1
+    assert len(CHARACTERS) >= 4
     assert set(content.PRESETS) == {
         "neutral",
         "joy",
