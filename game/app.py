@@ -154,9 +154,9 @@ class App:
     # --- window -----------------------------------------------------------------------------
     def _open_window(self, size) -> pygame.Surface:
         pygame.display.set_caption("Build a Face")
-        flags = 0
+        flags = pygame.RESIZABLE  # the layouts adapt to any size from 1024×768 up
         if self.fullscreen:
-            flags |= pygame.FULLSCREEN
+            flags = pygame.FULLSCREEN
             size = (0, 0)
         screen = pygame.display.set_mode(size, flags)
         if self.kiosk:
@@ -165,7 +165,7 @@ class App:
 
     def resize(self, size: tuple[int, int]) -> None:
         if not self.fullscreen:
-            self.screen = pygame.display.set_mode(size)
+            self.screen = pygame.display.set_mode(size, pygame.RESIZABLE)
         self.size = self.screen.get_size()
         self.input.size = self.size
         for s in self.scenes:

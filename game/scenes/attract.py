@@ -48,7 +48,7 @@ class AttractScene(UIScene):
                 self.timeline = None
 
     def build(self) -> None:
-        side = min(self.size) * 3 // 4
+        side = int(min(self.size) * 0.62)
         if self.timeline is not None:
             if self.view is None:
                 self.view = AvatarView(self.app, self.character, (side, side))
@@ -77,8 +77,8 @@ class AttractScene(UIScene):
         self.draw_background(surface)
         w, h = self.size
         if self._image is not None:
-            r = self._image.get_rect(center=(w // 2, int(h * 0.45)))
-            theme.circle(surface, r.center, int(r.w * 0.46), theme.PANEL)
+            r = self._image.get_rect(center=(w // 2, int(h * 0.42)))
+            theme.circle(surface, r.center, int(r.w * 0.5), theme.PANEL)
             surface.blit(self._image, r)
         else:
             draw_friendly_face(
@@ -90,6 +90,6 @@ class AttractScene(UIScene):
             )
         pulse = 0.5 + 0.5 * math.sin(self.t * 1.6)
         size = int(self.px(90) + pulse * self.px(8))
-        theme.circle(surface, (w // 2, int(h * 0.87)), size // 2 + self.px(14), theme.GREEN_SOFT)
+        theme.circle(surface, (w // 2, int(h * 0.88)), size // 2 + self.px(14), theme.GREEN_SOFT)
         img = icon("play", size // 2 + self.px(10), theme.INK)
-        surface.blit(img, img.get_rect(center=(w // 2 + self.px(4), int(h * 0.87))))
+        surface.blit(img, img.get_rect(center=(w // 2 + self.px(4), int(h * 0.88))))

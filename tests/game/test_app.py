@@ -176,3 +176,15 @@ def test_idle_kiosk_returns_to_attract_and_clears_the_face(make_app):
     assert isinstance(app.top, StartScene)
     fresh = app.push(BuildAFaceScene(app))
     assert not fresh.editor.pose.curves
+
+
+def test_window_resize_lays_every_scene_out_again(app):
+    from game.scenes.build_a_face import BuildAFaceScene
+
+    app.push(StartScene(app))
+    scene = app.push(BuildAFaceScene(app))
+    wide = scene.sketch_rect.copy()
+    app.step(DT, [pygame.event.Event(pygame.VIDEORESIZE, w=1024, h=768, size=(1024, 768))])
+    assert app.size == (1024, 768) and scene.size == (1024, 768)
+    assert scene.sketch_rect != wide and app.screen.get_rect().contains(scene.sketch_rect)
+    assert app.scenes[0].size == (1024, 768)
