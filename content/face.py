@@ -45,6 +45,7 @@ P = PART_ID
 LID_PHI = 58.0  # yaw of the outer/inner lid joints on the rim (degrees, eye frame)
 LID_GROW, LID_POW, LID_SPAN, LID_FORWARD = 0.45, 0.5, 88.0, 0.35
 LID_WPOW = 3.0
+MOUTH_GAP = 0.0003  # half the opening between the closed lips
 
 
 @dataclass(frozen=True)
@@ -327,6 +328,12 @@ class _Builder:
             lut[a] = b
         faces[band] = lut[sub]
         lower_ids = np.concatenate([[row0 + c_r], dup_ids, [row0 + c_l]])
+        # a hairline gap between the closed lips: the slit stays a real opening (the skin is
+        # one closed surface even when coincident vertices are merged) and reads as the lip line
+        xs = verts[row0 + inner_cols, 0]
+        gap = MOUTH_GAP * np.sqrt(np.clip(1 - (xs / hw) ** 2, 0, 1))
+        verts[row0 + inner_cols, 1] += gap
+        verts[dup_ids, 1] -= gap
         self.upper_seam, self.lower_seam = upper_ids, lower_ids
 
         # the pouch behind the slit
@@ -467,7 +474,7 @@ class _Builder:
         rim = verts[loop]
         hw = pr.mouth_width / 2
         xf = np.clip(np.abs(rim[:, 0]) / hw, 0, 1)
-        qs = np.array([0.06, 0.2, 0.38, 0.58, 0.78, 0.92])
+        qs = np.array([0.004, 0.06, 0.2, 0.38, 0.58, 0.78, 0.92])
         height = 0.13 + 0.35 * pr.lip_lower
         depth = pr.mouth_depth
         rings, ring_q = [], []
@@ -476,13 +483,18 @@ class _Builder:
             pos[:, 0] = rim[:, 0] * (1 - 0.35 * q**1.5)
             open_ = height * np.sin(np.pi * min(q, 0.9) / 1.1) ** 0.7 * np.sqrt(1 - xf**2 * 0.85)
             pos[:, 1] = rim[:, 1] + side * open_ - 0.04 * q
-            if q < 0.1:
+            if q < 0.01:  # the lips' inner edge, right behind the slit
+                pos[:, 1] = rim[:, 1] - side * 0.00025
+                pos[:, 2] = rim[:, 2] - 0.0025
+            elif q < 0.1:
                 pos[:, 1] = rim[:, 1] + side * 0.012 * np.sqrt(1 - xf**2)
-            pos[:, 2] = rim[:, 2] - depth * q - 0.01
+            if q >= 0.01:
+                pos[:, 2] = rim[:, 2] - depth * q - 0.01
             rings.append(pos)
             ring_q.append(np.full(m, q))
         centre = np.array([[0.0, pr.mouth_y - 0.04, rim[:, 2].max() - depth * 1.02]])
-        pv = self._inside_skin(np.vstack(rings + [centre]), verts, 0.035)
+        pv = np.vstack(rings + [centre])
+        pv[m:] = self._inside_skin(pv[m:], verts, 0.035)  # the inner edge stays at the slit
         rings = [pv[k * m : (k + 1) * m] for k in range(len(qs))]
         base = len(verts)
         faces = []
@@ -496,7 +508,7 @@ class _Builder:
         c = base + len(qs) * m
         faces.append(np.column_stack([prev, prev[np.roll(np.arange(m), -1)], np.full(m, c)]))
         pf = np.vstack(faces)
-        nf_ring0 = 2 * m
+        nf_ring0 = 4 * m  # the lips roll in over the first two rings
         pparts = np.full(len(pf), P["mouth_interior"])
         pparts[:nf_ring0] = P["lips"]
         depth_v = np.concatenate(ring_q + [np.ones(1)])
@@ -509,12 +521,16 @@ class _Builder:
         # orientation: the pouch faces must agree with the skin (checked at the end)
         return pv, pf, pparts, depth_v, side_v, rim_of
 
-    def _inside_skin(self, pts, skin_verts=None, margin=0.03):
-        """Push points (n, 3) back (−z) so they lie at least ``margin`` behind the skin."""
+    def _inside_skin(self, pts, skin_verts=None, margin=0.03, rigid=False):
+        """Push points (n, 3) back (−z) so they lie at least ``margin`` behind the skin;
+        ``rigid`` moves the whole piece by the largest push (its shape stays intact)."""
         pts = np.asarray(pts, np.float64).copy()
         hits, _ = self.front_hit(pts[:, :2])
         limit = hits[:, 2] - margin
-        pts[:, 2] = np.minimum(pts[:, 2], limit)
+        if rigid:
+            pts[:, 2] -= max(0.0, float((pts[:, 2] - limit).max()))
+        else:
+            pts[:, 2] = np.minimum(pts[:, 2], limit)
         return pts
 
     # --- ray helpers -----------------------------------------------------------------
@@ -801,28 +817,40 @@ class _Builder:
         v = np.linspace(0, np.pi, nv + 2)[1:-1]
         uu, vv = np.meshgrid(u, v)
         params = np.column_stack([uu.ravel(), vv.ravel()])
+
+        def hairline(pp):
+            # front_y at the front, dipping in front of the ears, low at the nape
+            au = np.abs(pp[:, 0])
+            front = pr.hair_front_y
+            ss = geo.smoothstep
+            if pr.hair == "bob":
+                bangs = 0.045 * np.abs(np.sin(pp[:, 0] * 9)) ** 0.6 * (1 - ss(0.45, 0.7, au))
+                line = front - bangs + 0.12 * ss(0.35, 0.7, au)
+                line = line + (-0.62 - front - 0.12) * ss(0.7, 1.05, au)
+                line = line + 0.04 * np.cos(pp[:, 0] * 7) * ss(1.1, 1.5, au)
+            else:  # short
+                line = front + 0.09 * ss(0.25, 0.7, au) - 0.015 * np.cos(pp[:, 0] * 14)
+                line = line + (0.1 - front - 0.09) * ss(0.75, 1.35, au)
+                line = line + (-0.42 - 0.1) * ss(1.45, 2.5, au)
+            return line
+
+        faces, _ = geo.sphere_grid(nv, nu)
+        grid_params = np.vstack([[0.0, 1e-4], params, [0.0, np.pi - 1e-4]])
+        locked = np.zeros(len(grid_params), bool)
+        locked[[0, -1]] = True
+        grid_params = geo.snap_to_contours(
+            grid_params,
+            faces,
+            [lambda pp: head.point(pp[:, 0], pp[:, 1])[:, 1] - hairline(pp)],
+            locked=locked,
+        )
+        params = grid_params[1:-1]
         base = head.point(params[:, 0], params[:, 1])
         d = head.direction(params[:, 0], params[:, 1])
-        # hairline: front_y at the front, dipping in front of the ears, low at the nape
         au = np.abs(params[:, 0])
-        front = pr.hair_front_y
-        if pr.hair == "bob":
-            bangs = 0.05 * np.abs(np.sin(params[:, 0] * 9)) ** 0.6 * (au < 0.9)
-            line = np.where(
-                au < 0.9,
-                front - bangs + 0.25 * geo.smoothstep(0.5, 0.9, au),
-                -0.35 + 0.3 * geo.smoothstep(2.6, 1.0, au),
-            )
-            line = np.where(
-                (au >= 0.9) & (au < 1.3), 0.2 - 0.8 * geo.smoothstep(0.9, 1.3, au), line
-            )
-            line = np.where(au >= 1.3, -0.6 + 0.1 * np.cos(params[:, 0] * 6), line)
-        else:  # short
-            line = front + 0.1 * geo.smoothstep(0.25, 0.75, au) - 0.02 * np.cos(params[:, 0] * 14)
-            line = np.where(au > 0.75, 0.65 - 0.35 * geo.smoothstep(0.75, 1.2, au), line)
-            line = np.where(au > 1.2, 0.3 - 0.55 * geo.smoothstep(1.2, 2.4, au), line)
+        line = hairline(params)
         y = base[:, 1]
-        inside = geo.smoothstep(-0.012, 0.012, y - line)
+        inside = (y - line >= -4e-3).astype(np.float64)
         thick = pr.hair_thickness * (0.55 + 0.45 * geo.smoothstep(-0.2, 0.8, y))
         if pr.hair == "bob":
             thick = thick + 0.06 * geo.smoothstep(0.3, -0.4, y) * (au > 1.0)
@@ -831,16 +859,18 @@ class _Builder:
             cdir = np.array([np.sin(ang) * 0.45, 0.88, 0.35 + 0.1 * np.cos(ang * 3)])
             cdir /= np.linalg.norm(cdir)
             thick = thick + 0.13 * np.exp(-((1 - d @ cdir) / 0.012)) ** 1.0
-        off = -0.04 + (thick + 0.04) * inside
-        verts = base + d * off[:, None]
+        # outside the hairline the shell sinks deep into the head (hidden, and never in view
+        # through an open mouth): the hairline is where the shell crosses the skin
+        verts = (base * 0.45) * (1 - inside[:, None]) + (base + d * thick[:, None]) * inside[
+            :, None
+        ]
         verts = np.vstack(
             [
                 head.point(0.0, 0.0) + [0, pr.hair_thickness, 0],
                 verts,
-                head.point(0.0, np.pi) - [0, 0.04, 0],
+                head.point(0.0, np.pi) * 0.45,
             ]
         )
-        faces, _ = geo.sphere_grid(nv, nu)
         faces = geo.fix_winding(verts, faces, (0, 0, 0))
         piece = geo.Piece("hair", verts, faces, P["hair"], {"static": np.ones(len(verts))})
         self.pieces.append(piece)
@@ -872,7 +902,7 @@ class _Builder:
         if pr.teeth:
             # a curved band just behind the upper lip, its bottom at the lip line
             up = side > 0
-            r1 = rings[1][up]
+            r1 = rings[2][up]
             order = np.argsort(r1[:, 0])
             r1 = r1[order]
             x = np.linspace(r1[0, 0] * 0.8, r1[-1, 0] * 0.8, 24)
@@ -881,7 +911,7 @@ class _Builder:
             path = np.column_stack([x, y + 0.02, z])
             h = 0.045 * np.sqrt(1 - (np.linspace(-1, 1, 24) ** 2) * 0.7)
             teeth = geo.tube(path, 0.016, h, (0, 1, 0), 8, P["teeth"], "teeth")
-            teeth.vertices = self._inside_skin(teeth.vertices, margin=0.03)
+            teeth.vertices = self._inside_skin(teeth.vertices, margin=0.03, rigid=True)
             teeth.attrs["static"] = np.ones(len(teeth.vertices))
             self.pieces.append(teeth)
             if pr.fangs:
@@ -903,7 +933,7 @@ class _Builder:
                     fang.attrs["static"] = np.ones(len(fang.vertices))
                     self.pieces.append(fang)
         # tongue: resting on the floor of the pouch
-        lo = rings[3][side < 0]
+        lo = rings[4][side < 0]
         cz = lo[:, 2].mean() + 0.0
         cy = lo[:, 1].min() + 0.05
         width = (lo[:, 0].max() - lo[:, 0].min()) * 0.42
@@ -915,7 +945,7 @@ class _Builder:
             part=P["tongue"],
             name="tongue",
         )
-        tongue.vertices = self._inside_skin(tongue.vertices, margin=0.045)
+        tongue.vertices = self._inside_skin(tongue.vertices, margin=0.045, rigid=True)
         tongue.attrs["tongue"] = np.ones(len(tongue.vertices))
         self.pieces.append(tongue)
 
@@ -1028,9 +1058,13 @@ def generate(pr: FaceParams) -> FaceModel:
         mask = 1.0 - geo.smoothstep(1.05, 1.45, rr)
         inside = rd**2 - q[:, 0] ** 2 - (q[:, 1] - yc) ** 2
         dome_z = np.sqrt(np.clip(inside, 0, None))
-        push = np.where((inside > 0) & (q[:, 2] > -0.5) & (dome_z > q[:, 2]), dome_z - q[:, 2], 0)
+        # over the eye the lid joints ride the dome: in front of the eyeball below the rim (so
+        # a closing lid stays in front of it) and tucked under the skin above it (so a raised
+        # lid slides under the brow instead of onto it)
+        target = np.maximum(dome_z, q[:, 2] - 0.3)
+        push = np.where((inside > 0) & (q[:, 2] > -0.5), target - q[:, 2], 0)
         q[:, 2] += push * mask
-        moved = push * mask > 0
+        moved = np.abs(push * mask) > 0
         ref_v[moved] = b.to_model(frame, q[moved])
         lid_targets[s] = (outline, y_close)
     ref = trimesh.Trimesh(ref_v, ref_f, process=False)
