@@ -23,6 +23,7 @@ from game.scenes.base import UIScene
 from game.scenes.character_select import load_characters, thumbnails
 from game.scenes.face_editor import FaceEditor
 from game.widgets import theme
+from game.widgets.base import Card
 from game.widgets.icons import icon
 from game.widgets.sketch_panel import POINT_HIT, SketchPanel
 from game.widgets.slider import Slider
@@ -209,9 +210,14 @@ class BuildAFaceScene(UIScene):
             ),
             self.button(pygame.Rect(0, 0, b, b), "ease_smooth", self.cycle_ease, name="ease"),
         ]
-        # character chooser popup
+        # character chooser popup (a card with one tile per character)
         self.chooser_buttons = []
         cx = self.char_button.rect.x
+        tile = self.px(120)
+        self.chooser_card = Card(
+            pygame.Rect(cx - m, bar, len(self.chars) * (tile + m) + m, tile + 2 * m)
+        )
+        self.ui.add(self.chooser_card)
         for i, cid in enumerate(self.chars):
             r = pygame.Rect(cx + i * (self.px(120) + m), bar + m, self.px(120), self.px(120))
             btn = self.button(
@@ -293,6 +299,7 @@ class BuildAFaceScene(UIScene):
             self.popover_rect = pygame.Rect(x - gap, y - gap, total + 2 * gap, b + 2 * gap)
         for btn in self.chooser_buttons:
             btn.visible = self.chooser_open
+        self.chooser_card.visible = self.chooser_open
         self.char_button.toggled = self.chooser_open
 
     # --- tools -------------------------------------------------------------------------------
@@ -825,7 +832,7 @@ class BuildAFaceScene(UIScene):
         self.panel.draw(
             surface,
             self.editor.rig,
-            self.editor.shown_pose,
+            self.anim_pose if self.anim_pose is not None else self.editor.shown_pose,
             hot=self.hot,
             selected=self.selected,
             live=live,

@@ -72,3 +72,15 @@ class Group:
         for w in self.widgets:
             if w.visible:
                 w.draw(surface)
+
+
+class Card(Widget):
+    """A soft panel behind a popup's widgets; it never takes a pointer."""
+
+    def hit(self, x: float, y: float) -> bool:
+        return False
+
+    def draw(self, surface) -> None:
+        from game.widgets import theme
+
+        theme.rounded(surface, self.rect, theme.PANEL, 26, border=2, shadow=True)
