@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from engine.timeline import load_timeline
 from game import input as gi
@@ -134,21 +135,24 @@ def test_a_corrupt_timeline_file_is_skipped_not_fatal(face):
     assert scene.load_timeline_file(d / "timeline-bad.json") is False
 
 
-def test_export_gif(face):
+@pytest.mark.parametrize("fmt", ["gif", "mp4"])
+def test_export(face, fmt):
     app, scene = face
     _three_keys(app, scene)
     for k in scene.keys:
         k.duration = 0.25
     tap_button(app, scene, "export")
-    tap_button(app, app.top, "gif")
+    tap_button(app, app.top, fmt)
     assert app.top is scene
     out = scene.last_export
-    assert out.exists() and out.suffix == ".gif"
-    import imageio.v3 as iio
+    assert out.exists() and out.suffix == f".{fmt}"
+    import imageio.v2 as iio
 
-    frames = iio.imread(out, index=None)
+    frames = np.array(iio.mimread(out))
     assert frames.shape[0] == 9 and frames.shape[1:3] == (320, 320)
-    assert not np.array_equal(frames[0], frames[-1])
+    diff = np.abs(frames[0, ..., :3].astype(int) - frames[-1, ..., :3].astype(int)).mean()
+    assert diff > 0.5  # the face moved
+    assert app.event_log.count("timeline_exported") == 1
 
 
 def test_two_fingers_on_two_keys_do_not_interfere(face):
