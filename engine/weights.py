@@ -121,16 +121,22 @@ def top_influences(dense: np.ndarray, threshold: float = 1e-3) -> SkinWeights:
 
 
 def mouth_lowerness(
-    vertices: np.ndarray, corner_r: np.ndarray, corner_l: np.ndarray, soft: float
+    vertices: np.ndarray,
+    corner_r: np.ndarray,
+    corner_l: np.ndarray,
+    soft: float,
+    middle: np.ndarray | None = None,
 ) -> np.ndarray:
     """(V,) in [0, 1]: how much each vertex belongs below the mouth line (1) rather than above
-    it (0), from geometry alone. The mouth line is the segment between the corners (front view,
-    x and y); between the corners the split is sharp (``soft``/10 wide), beyond them it
-    softens with the distance from the corner so the weights stay smooth around the mouth."""
+    it (0), from geometry alone. The mouth line runs (front view, x and y) from one corner
+    through ``middle`` (default: halfway) to the other; between the corners the split is sharp
+    (``soft``/10 wide), beyond them it softens with the distance from the corner so the
+    weights stay smooth around the mouth."""
     v = np.asarray(vertices, np.float64)
     a, b = np.asarray(corner_r, np.float64), np.asarray(corner_l, np.float64)
-    t = (v[:, 0] - a[0]) / max(b[0] - a[0], 1e-9)
-    line_y = a[1] + np.clip(t, 0, 1) * (b[1] - a[1])
+    m = (a + b) / 2 if middle is None else np.asarray(middle, np.float64)
+    x = np.clip(v[:, 0], a[0], b[0])
+    line_y = np.interp(x, [a[0], m[0], b[0]], [a[1], m[1], b[1]])
     beyond = np.maximum(0.0, np.maximum(a[0] - v[:, 0], v[:, 0] - b[0]))
     width = soft * 0.1 + 1.5 * beyond
     return 1.0 - smootherstep(-width, width, v[:, 1] - line_y)
@@ -150,7 +156,10 @@ def standard_allow(vertices: np.ndarray, joint_names, joint_regions, joints, sof
     allow = np.ones((len(v), len(names)))
     idx = {n: i for i, n in enumerate(names)}
     if "mouth_corner_R" in idx and "mouth_corner_L" in idx:
-        low = mouth_lowerness(v, jp[idx["mouth_corner_R"]], jp[idx["mouth_corner_L"]], soft)
+        middle = None
+        if "lip_upper_mid" in idx and "lip_lower_mid" in idx:
+            middle = (jp[idx["lip_upper_mid"]] + jp[idx["lip_lower_mid"]]) / 2
+        low = mouth_lowerness(v, jp[idx["mouth_corner_R"]], jp[idx["mouth_corner_L"]], soft, middle)
         for k, (n, r) in enumerate(zip(names, regions, strict=True)):
             if r == "mouth_upper" and not n.startswith("mouth_corner"):
                 allow[:, k] = 1.0 - low

@@ -1,0 +1,151 @@
+"""Importing a user's mesh: round trip through OBJ, and the errors bad setups get."""
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+import content
+from content import layout as L
+from content.authoring import sketch_pose, stroke_through
+from content.importer import SETUP_SCHEMA, import_mesh
+from engine.files import FileFormatError
+from engine.solve import solve
+
+
+@pytest.fixture(scope="module")
+def face_obj(tmp_path_factory, characters):
+    """The boy's reference surface (one closed face surface) as an OBJ plus a setup file
+    naming his joints: what a user would prepare in a modelling tool."""
+    boy = characters["boy"]
+    folder = tmp_path_factory.mktemp("user")
+    mesh_path = folder / "face.obj"
+    boy.rig.surface.export(mesh_path)
+    joints = {j.name: list(j.neutral) for j in boy.rig.joints}
+    sem = boy.semantic_points()
+    setup = {
+        "schema": SETUP_SCHEMA,
+        "id": "myface",
+        "name": "My face",
+        "style": "imported test face",
+        "joints": joints,
+        "semantic": {k: v.tolist() for k, v in sem.items() if k.startswith("eye_")},
+        "palette": {"skin": [230, 190, 160]},
+    }
+    setup_path = folder / "setup.json"
+    setup_path.write_text(json.dumps(setup))
+    return mesh_path, setup_path, setup
+
+
+def test_imported_obj_round_trips(face_obj, tmp_path, characters):
+    mesh_path, setup_path, _ = face_obj
+    out, notes = import_mesh(mesh_path, setup_path, tmp_path / "pkg")
+    assert (out / "character.json").exists()
+    c = content.load_character(out)
+    boy = characters["boy"]
+    assert c.rig.layout_signature() == boy.rig.layout_signature()
+    assert len(c.mesh.faces) == len(boy.rig.surface.faces)
+    np.testing.assert_allclose(c.mesh.vertices, boy.rig.surface.vertices, atol=1e-6)
+    np.testing.assert_allclose(c.rig.neutral, boy.rig.neutral, atol=1e-5)
+    assert c.palette["skin"] == pytest.approx((230 / 255, 190 / 255, 160 / 255))
+    assert any("nose_base" in n for n in notes)
+    # presets solve; a lower-lip stroke moves the lower lip down but not the upper one
+    for p in content.PRESETS:
+        assert np.isfinite(solve(c.rig, content.load_preset(p))).all()
+    j = solve(
+        c.rig,
+        sketch_pose(c.rig, {"mouth_lower": stroke_through([(0.2, 0.8), (0.5, 1), (0.8, 0.8)])}),
+    )
+    v = c.posed_vertices(j) - c.mesh.vertices
+    s0 = c.semantic_points()
+    s1 = c.semantic_points(j)
+    assert s1["lip_bottom"][1] < s0["lip_bottom"][1] - 0.05
+    # one closed surface (no slit): the upper lip may stretch a little, it is not dragged
+    drop = s0["lip_bottom"][1] - s1["lip_bottom"][1]
+    assert abs(s1["lip_top"][1] - s0["lip_top"][1]) < 0.2 * drop
+    assert np.abs(v).max() > 0.05
+    # a second import into the same folder needs --force
+    with pytest.raises(FileExistsError):
+        import_mesh(mesh_path, setup_path, tmp_path / "pkg")
+    import_mesh(mesh_path, setup_path, tmp_path / "pkg", force=True)
+
+
+def _setup(tmp_path, setup, **changes):
+    data = json.loads(json.dumps(setup))
+    for k, v in changes.items():
+        if v is None:
+            data.pop(k, None)
+        else:
+            data[k] = v
+    p = tmp_path / "setup.json"
+    p.write_text(json.dumps(data))
+    return p
+
+
+def test_missing_joint_is_named(face_obj, tmp_path):
+    mesh_path, _, setup = face_obj
+    joints = dict(setup["joints"])
+    joints.pop("nose_tip")
+    with pytest.raises(FileFormatError, match="missing nose_tip"):
+        import_mesh(mesh_path, _setup(tmp_path, setup, joints=joints), tmp_path / "o")
+
+
+def test_joint_off_the_surface_is_named(face_obj, tmp_path):
+    mesh_path, _, setup = face_obj
+    joints = dict(setup["joints"])
+    joints["chin"] = [0.0, -0.9, 3.0]
+    with pytest.raises(FileFormatError, match=r"chin \("):
+        import_mesh(mesh_path, _setup(tmp_path, setup, joints=joints), tmp_path / "o")
+
+
+def test_empty_region_in_a_custom_layout(face_obj, tmp_path):
+    mesh_path, _, setup = face_obj
+    regions = [
+        {"name": "mouth", "joints": [], "canvas": [0.2, 0.6, 0.8, 0.9], "d": 0.1},
+    ]
+    with pytest.raises(FileFormatError, match="empty"):
+        import_mesh(
+            mesh_path,
+            _setup(tmp_path, setup, layout="my.layout/1", regions=regions),
+            tmp_path / "o",
+        )
+
+
+def test_custom_layout_imports_without_presets(face_obj, tmp_path):
+    mesh_path, _, setup = face_obj
+    joints = {n: setup["joints"][n] for n in L.REGION_JOINTS["mouth_upper"]}
+    regions = [{"name": "smile", "joints": list(joints), "canvas": [0.2, 0.6, 0.8, 0.8], "d": 0.1}]
+    p = _setup(tmp_path, setup, layout="my.layout/1", regions=regions, joints=joints, semantic={})
+    out, notes = import_mesh(mesh_path, p, tmp_path / "o")
+    assert any("preset" in n for n in notes)
+    c = content.load_character(out)
+    assert c.rig.layout == "my.layout/1"
+    assert c.extra["presets"] is False and "not available" in c.extra["layout_note"]
+
+
+def test_broken_mesh_and_setup_files(face_obj, tmp_path):
+    mesh_path, setup_path, setup = face_obj
+    bad = tmp_path / "broken.obj"
+    bad.write_text("this is not an obj file\nf 1 2 3\n")
+    with pytest.raises(FileFormatError):
+        import_mesh(bad, setup_path, tmp_path / "o")
+    with pytest.raises(FileNotFoundError):
+        import_mesh(tmp_path / "nothing.glb", setup_path, tmp_path / "o")
+    wrong = _setup(tmp_path, setup, schema="buildaface.pose/1")
+    with pytest.raises(FileFormatError, match="schema"):
+        import_mesh(mesh_path, wrong, tmp_path / "o")
+    joints = dict(setup["joints"])
+    joints["chin"] = [0, "x", 1]
+    with pytest.raises(FileFormatError, match="joints.chin"):
+        import_mesh(mesh_path, _setup(tmp_path, setup, joints=joints), tmp_path / "o")
+
+
+def test_glb_import(face_obj, tmp_path, characters):
+    _, setup_path, _ = face_obj
+    glb = tmp_path / "face.glb"
+    characters["boy"].rig.surface.export(glb)
+    out, _ = import_mesh(glb, setup_path, tmp_path / "g")
+    c = content.load_character(out)
+    assert len(c.mesh.faces) == len(characters["boy"].rig.surface.faces)
+    assert isinstance(c.mesh, trimesh.Trimesh)
