@@ -47,11 +47,11 @@ def test_top_influences_keeps_four_and_the_row_sum():
 
 
 def test_mouth_lowerness_splits_at_the_line():
-    r, l = np.array([-0.3, -0.5, 0]), np.array([0.3, -0.5, 0])
+    cr, cl = np.array([-0.3, -0.5, 0]), np.array([0.3, -0.5, 0])
     v = np.array([[0, -0.45, 0], [0, -0.55, 0], [0.1, -0.499, 0], [0.1, -0.501, 0], [0.8, -0.5, 0]])
-    low = mouth_lowerness(v, r, l, soft=0.1)
+    low = mouth_lowerness(v, cr, cl, soft=0.1)
     assert low[0] == 0 and low[1] == 1
     assert low[2] < 0.5 < low[3]
     assert 0.3 < low[4] < 0.7  # far beyond a corner: soft
-    mid = mouth_lowerness(np.array([[0, -0.45, 0]]), r, l, 0.1, middle=np.array([0, -0.4, 0]))
+    mid = mouth_lowerness(np.array([[0, -0.45, 0]]), cr, cl, 0.1, middle=np.array([0, -0.4, 0]))
     assert mid[0] == 1  # a lower middle point bends the line
