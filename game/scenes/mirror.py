@@ -140,6 +140,10 @@ class MirrorScene(UIScene):
         self._closed = False
         self.message = ""
         self.meter = Meter((0, 0, 100, 100), show_overall=True)
+        self.meter.card = False
+        self._static: pygame.Surface | None = None
+        self._avatar_src = None
+        self._avatar_flat = None
         super().__init__(app)
         self.select(0)
 
@@ -221,7 +225,17 @@ class MirrorScene(UIScene):
             self.skip_calibration,
             name="skip_calibration",
         )  # fmt: skip
+        pb = self.px(72)
+        self.photo_button = self.button(
+            pygame.Rect(self.preview_rect.right - pb - self.px(10),
+                        self.preview_rect.bottom - pb - self.px(10), pb, pb),
+            "photo",
+            self.play_with_photo,
+            name="play_with_photo",
+            fill=theme.PEACH_SOFT,
+        )  # fmt: skip
         self.meter.rect = pygame.Rect(self.meter_rect)
+        self._static = None
         self._sync()
 
     def _sound_icon(self) -> str:
@@ -237,6 +251,7 @@ class MirrorScene(UIScene):
         for i, btn in enumerate(getattr(self, "target_buttons", [])):
             btn.toggled = i == self.index
         calibrating = self.stage == "calibrate"
+        self.photo_button.visible = self.stage in ("camera", "unavailable")
         self.skip_button.visible = calibrating
         self.next_button.visible = not calibrating and len(self.targets) > 1
         self.next_button.toggled = self.celebrate > 0 or (
@@ -266,7 +281,15 @@ class MirrorScene(UIScene):
         )
         self.hold = 0.0
         self.celebrate = 0.0
+        self.stars = []
         self._sync()
+
+    def play_with_photo(self) -> None:
+        """No camera: Mimic your picture from a photo file instead."""
+        from game.scenes.mimic import PhotoCaptureScene
+
+        self.close()
+        self.app.replace(PhotoCaptureScene(self.app, threaded=self.worker.threaded))
 
     def next_target(self) -> None:
         self.select(self.index + 1)
@@ -429,21 +452,42 @@ class MirrorScene(UIScene):
         return text or _("Copy the face!")
 
     # --- drawing --------------------------------------------------------------------------
+    def _static_layer(self, size) -> pygame.Surface:
+        """Everything that does not change while playing (background, panel frames, the
+        meter's and the hint's cards), drawn once per layout: one opaque blit per frame."""
+        if self._static is None or self._static.get_size() != tuple(size):
+            layer = pygame.Surface(size)
+            self.draw_background(layer)
+            ar = self.avatar_rect
+            theme.rounded(layer, ar.inflate(8, 8), theme.PANEL_EDGE, 26)
+            theme.rounded(layer, ar, theme.AVATAR_BG, 22)
+            theme.rounded(layer, self.preview_rect.inflate(8, 8), theme.PANEL_EDGE, 20)
+            self.meter.draw_card(layer)
+            theme.rounded(layer, self.hint_rect, theme.PANEL, 22, border=2, shadow=True)
+            self._static = layer
+            self._avatar_src = None
+        return self._static
+
     def draw(self, surface) -> None:
-        self.draw_background(surface)
+        static = self._static_layer(surface.get_size())
+        surface.blit(static, (0, 0))
         ar = self.avatar_rect
-        glow = self.stage == "celebrate"
-        theme.rounded(surface, ar.inflate(8, 8), theme.GLOW if glow else theme.PANEL_EDGE, 26)
-        theme.rounded(surface, ar, theme.AVATAR_BG, 22)
         if self.view is not None and self._joints is not None:
-            surface.blit(self.view.surface(self._joints), ar)
+            img = self.view.surface(self._joints)
+            if img is not self._avatar_src:  # flatten the avatar onto its panel once
+                flat = static.subsurface(ar).copy()
+                flat.blit(img, (0, 0))
+                self._avatar_src, self._avatar_flat = img, flat
+            surface.blit(self._avatar_flat, ar)
         else:
             draw_card(surface, ar.inflate(-40, -200), _("No characters to play with."), "face")
+        if self.stage == "celebrate":  # a steady golden frame (no flashing)
+            pygame.draw.rect(surface, theme.GLOW, ar.inflate(8, 8), width=5, border_radius=26)
         self._draw_preview(surface)
         self.meter.draw(surface)
         self._draw_hint(surface)
         self.ui.draw(surface)
-        for x, y, _speed, phase, size in self.stars:
+        for x, y, _speed, phase, size in self.stars if self.celebrate > 0 else ():
             if phase < 0:
                 continue
             alpha = int(255 * max(0.0, min(1.0, phase / 0.4, (CELEBRATE_S - phase) / 0.8)))
@@ -454,7 +498,6 @@ class MirrorScene(UIScene):
 
     def _draw_preview(self, surface) -> None:
         pr = self.preview_rect
-        theme.rounded(surface, pr.inflate(8, 8), theme.PANEL_EDGE, 20)
         seq, frame, _result = self.worker.latest()
         stage = self.stage
         if stage in ("camera", "unavailable") or frame is None:
@@ -477,7 +520,6 @@ class MirrorScene(UIScene):
 
     def _draw_hint(self, surface) -> None:
         hr = self.hint_rect
-        theme.rounded(surface, hr, theme.PANEL, 22, border=2, shadow=True)
         stage = self.stage
         done = stage == "celebrate" or (
             self.attempt is not None and self.attempt.time_to_success is not None

@@ -93,6 +93,7 @@ class Meter(Widget):
         self.pop: dict[tuple[str, int], float] = {}  # (row, star index) -> time left
         self.message = ""
         self.waiting = True
+        self.card = True  # draw its own card (False: the scene draws it in a cached layer)
 
     # --- values ---------------------------------------------------------------------------
     def set_scores(self, areas: Mapping[str, float] | None, overall: float | None = None) -> None:
@@ -164,8 +165,12 @@ class Meter(Widget):
             y += h + gap
         return out
 
-    def draw(self, surface) -> None:
+    def draw_card(self, surface) -> None:
         theme.rounded(surface, self.rect.inflate(16, 16), theme.PANEL, 22, shadow=True)
+
+    def draw(self, surface) -> None:
+        if self.card:
+            self.draw_card(surface)
         for row, rr in self.row_rects():
             self._draw_row(surface, row, rr)
         if self.waiting and self.message:
@@ -186,7 +191,7 @@ class Meter(Widget):
         else:
             img = area_icon(row, isz, tuple(ink))
         surface.blit(img, img.get_rect(midleft=(rr.x + 2, rr.centery)))
-        bar_h = max(14, min(rr.h // 2, 30))
+        bar_h = max(12, min(rr.h // (3 if self.horizontal else 2), 30))
         left = rr.x + isz + 12
         bar = pygame.Rect(left, rr.centery - bar_h // 2, max(10, rr.right - left - 6), bar_h)
         theme.rounded(surface, bar, TRACK, bar_h // 2)

@@ -115,12 +115,14 @@ def test_camera_unplugged_and_back(mapp):
 
 
 def test_no_camera_at_all(mapp):
+    mapp.state["camera_factory"] = no_camera  # for the photo mode it offers
     scene = mirror(mapp, source=no_camera())
     steps(mapp, 0.5)
     assert scene.stage == "camera"
     assert scene.status_text() == "I can't find a camera. You can play with a photo!"
-    tap_button(mapp, scene, "back")  # leaving closes the camera thread
-    assert scene.worker.state.value == "closed"
+    tap_button(mapp, scene, "play_with_photo")  # the photo mode is one tap away
+    assert mapp.top.name == "mimic_photo"
+    assert scene.worker.state.value == "closed"  # leaving closed the camera thread
 
 
 def test_calibration_first_then_scores_against_the_calm_face(mapp):
