@@ -4,10 +4,14 @@
   the mouth_lower canvas: the stroke so far → canvas curve → ``engine.solve.solve`` → skinning
   → toon pass + ink-line pass at 1280×720 → readback to numpy. Every frame
   has a new stroke sample (so a new pose); median over 40 frames.
-- ``render.floor_ms_*``: the bare render + readback of the same mesh, unposed, same settings.
+- ``render.floor_ms_*``: the bare render + readback of the same mesh, unposed, same settings,
+  always a full redraw. A frame is an incremental redraw (only the rectangle the moved joints
+  can touch; pixel-identical to a full redraw, tested), which is why it can be below the floor.
 - ``render.ratio_100k``: frame / floor at 100k triangles (target ≤ 1.5).
 - ``render.frame_ms_100k_gpu_skinning`` / ``..._cpu_skinning``: the frame with each skinning
-  path forced (the default, "auto", picks CPU skinning on llvmpipe; see docs/rendering.md).
+  path forced (the default, "auto", picks CPU skinning on llvmpipe; see docs/rendering.md);
+  ``render.frame_full_ms_100k_*``: the same with incremental redraws off (every frame redrawn
+  whole: the cost when the camera moves).
 - ``render.frame_ms_100k_msaa4`` / ``render.floor_ms_100k_msaa4``: the same with 4x MSAA (the
   main figures use ``samples=0``, the interactive setting on llvmpipe).
 - ``render.triangles_*``: the actual triangle counts of the meshes measured.
@@ -130,17 +134,25 @@ def stroke_frames(character, region: str = "mouth_lower", frames: int = FRAMES):
     return frame
 
 
-def measure(renderer, character, camera, frames: int = FRAMES) -> tuple[float, float]:
-    """(frame_ms, floor_ms) for a renderer already holding ``character``: medians over
-    ``frames`` of each, interleaved (floor, frame, floor, …) so that load from other processes
-    on the machine hits both alike."""
+def measure(renderer, character, camera, floor_renderer=None, frames: int = FRAMES):
+    """(frame_ms, floor_ms): medians over ``frames`` of an interactive frame on ``renderer``
+    and of a bare unposed full render on ``floor_renderer`` (the same mesh, incremental
+    redraws off; default: ``renderer`` itself with incremental redraws switched off),
+    interleaved (floor, frame, floor, …) so that load from other processes on the machine
+    hits both alike."""
     from engine.pose import Pose
 
     next_joints = stroke_frames(character)
     pose = Pose()
+    floor_r = floor_renderer
+    if floor_r is None:
+        floor_r = renderer
 
     def floor():
-        renderer.render(None, camera)
+        keep = floor_r.incremental
+        floor_r.incremental = False
+        floor_r.render(None, camera)
+        floor_r.incremental = keep
 
     def frame():
         renderer.render(next_joints(pose), camera)
@@ -166,13 +178,19 @@ def _details(ctx, character, camera) -> dict[str, float | str]:
     from engine.render import Renderer
 
     out: dict[str, float | str] = {}
+    floor = Renderer(ctx, character, size=SIZE, samples=SAMPLES, incremental=False)
     for mode in ("gpu", "cpu"):
         forced = Renderer(ctx, character, size=SIZE, samples=SAMPLES, skinning=mode)
-        out[f"render.frame_ms_100k_{mode}_skinning"] = measure(forced, character, camera)[0]
+        out[f"render.frame_ms_100k_{mode}_skinning"] = measure(forced, character, camera, floor)[0]
+        forced.incremental = False
+        out[f"render.frame_full_ms_100k_{mode}_skinning"] = measure(
+            forced, character, camera, floor
+        )[0]
         forced.release()
+    floor.release()
     msaa = Renderer(ctx, character, size=SIZE, samples=4)
-    frame, floor = measure(msaa, character, camera)
-    out["render.frame_ms_100k_msaa4"], out["render.floor_ms_100k_msaa4"] = frame, floor
+    frame, floor_ms = measure(msaa, character, camera)
+    out["render.frame_ms_100k_msaa4"], out["render.floor_ms_100k_msaa4"] = frame, floor_ms
     msaa.release()
     next_joints = stroke_frames(character)
     out["render.solve_ms_100k"] = median_ms(lambda: next_joints(Pose()), FRAMES)

@@ -153,6 +153,8 @@ class _Target:
         self.size = (int(width), int(height))
         self.samples = samples
         self.scale = 1  # supersampling factor of the renders made with it
+        self.state = None  # what the frame in it was drawn with (camera, highlight, …)
+        self.offsets = None  # and the joint offsets (J, 3): incremental redraws start here
         w, h = self.size
         nearest = import_moderngl().NEAREST
         self._objects = []
@@ -216,7 +218,12 @@ class Renderer:
     rasterizers (MSAA doubles llvmpipe's raster cost; the ink lines hide most stair-steps)
     and 4 on GPUs. ``render(..., samples=4)`` overrides it for one still frame.
     ``supersample``: render at N× the size and average down (stills: soft ink lines).
-    ``line_px``: ink-line tap distance (default: 1 px per 480 px of the shorter side)."""
+    ``line_px``: ink-line tap distance (default: 1 px per 480 px of the shorter side).
+    ``incremental``: when only joints changed since the last frame of a render target (same
+    camera, highlight, background), redraw just the screen rectangle those joints can touch;
+    the pixels are the same as a full redraw (tested)."""
+
+    _uploads = 0  # every set_character gets a new id, so old frames are never reused
 
     def __init__(
         self,
@@ -227,6 +234,7 @@ class Renderer:
         skinning: str = "auto",
         line_px: int | None = None,
         supersample: int = 1,
+        incremental: bool = True,
     ):
         if skinning not in SKINNING_MODES:
             raise ValueError(f"skinning must be one of {SKINNING_MODES}, got {skinning!r}")
@@ -241,6 +249,7 @@ class Renderer:
         if supersample < 1:
             raise ValueError(f"supersample must be at least 1, got {supersample}")
         self.supersample = int(supersample)
+        self.incremental = bool(incremental)
         self.line_px = line_px
         self._programs: dict = {}
         self._targets: dict = {}
@@ -396,6 +405,22 @@ class Renderer:
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         self._bounds = np.array([lo, hi])
         self._region_masks: dict[str, np.ndarray] = {}
+        # per joint, the neutral bounds of the vertices it moves (for incremental redraws)
+        boxes = np.full((count, 2, 3), np.nan)
+        if matrix is not None:
+            csc = matrix.tocsc()
+            for jn in range(count):
+                rows = csc.indices[csc.indptr[jn] : csc.indptr[jn + 1]]
+                if len(rows):
+                    boxes[jn] = vertices[rows].min(axis=0), vertices[rows].max(axis=0)
+            sums = np.asarray(matrix.sum(axis=1)).ravel()
+            self._max_weight = float(max(1.0, sums.max(initial=0.0)))
+        else:
+            self._max_weight = 1.0
+        boxes[np.isnan(boxes).any(axis=(1, 2))] = (lo, hi)  # no vertices: the whole mesh (safe)
+        self._joint_boxes = boxes
+        Renderer._uploads += 1
+        self._upload_id = Renderer._uploads
         self._scene_bytes = None
         log.debug(
             "uploaded %s: %d vertices (%d skinned), %d triangles",
@@ -538,11 +563,17 @@ class Renderer:
             return max(1, int(self.line_px)) * scale
         return max(1, round(min(size) / scale / 480)) * scale
 
-    def _toon_pass(self, target: _Target, camera, highlight, flip, background) -> None:
+    def _toon_pass(self, target: _Target, camera, highlight, flip, background, rect=None) -> None:
         mgl = self.moderngl
         ctx = self.ctx
         target.scene.use()
-        target.clear(background)
+        target.scene.viewport = (0, 0, *target.size)
+        if rect is None:
+            target.clear(background)
+        else:  # redraw only the dirty rectangle; the rest of the frame stays as it was
+            r, g, b, _a = background
+            target.scene.clear(r, g, b, BACKGROUND_CODE, depth=1.0, viewport=rect)
+            ctx.scissor = rect
         ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
         ctx.disable(mgl.BLEND)
         ctx.front_face = "cw" if flip else "ccw"
@@ -550,6 +581,7 @@ class Renderer:
         vao = self._vao("toon", self.skinning == "gpu", highlight is not None)
         self._uniforms(vao.program, camera, flip, highlight, target.size)
         vao.render(mgl.TRIANGLES)
+        ctx.scissor = None
         ctx.front_face = "ccw"
         target.resolve_scene(ctx)
 
@@ -663,28 +695,74 @@ class Renderer:
     def _render_to(
         self, target: _Target, joints, camera, highlight, background, straight: bool = True
     ) -> np.ndarray:
+        previous = target.offsets
         self._pose(joints)
         cam = self._camera_for(camera, target.size)
         bg = _rgba(background)
         premultiplied = (bg[0] * bg[3], bg[1] * bg[3], bg[2] * bg[3], bg[3])
-        self._toon_pass(target, cam, highlight, flip=True, background=premultiplied)
-        out = target.output
-        out.use()
-        out.viewport = (0, 0, *target.size)
+        state = (
+            cam.view.tobytes(),
+            cam.proj.tobytes(),
+            repr(highlight),
+            bg,
+            straight,
+            self._upload_id,
+        )
+        offsets = self._joints - self._neutral
+        rect = None
+        if self.incremental and target.state == state and previous is not None:
+            moved = np.any(previous != offsets, axis=1)
+            if moved.any():
+                rect = self._dirty_rect(moved, previous, offsets, cam, target.size)
+        target.state, target.offsets = None, None  # invalid until this frame is complete
         box = self._screen_box(cam, target.size, flip=True)
-        if box is None or box != (0, 0, *target.size):
-            # what the ink pass does not touch is background
-            out.clear(*((bg if bg[3] > 0 else (0.0,) * 4) if straight else premultiplied))
-        if box is not None:
-            self._ink_pass(target, scissor=box, straight=straight, bg_alpha=bg[3])
+        out = target.output
+        if rect is not None:
+            ink_rect = _intersect(rect, box) if box is not None else None
+            self._toon_pass(target, cam, highlight, True, premultiplied, rect=rect)
+            out.use()
+            out.viewport = (0, 0, *target.size)
+            if ink_rect is not None:
+                self._ink_pass(target, scissor=ink_rect, straight=straight, bg_alpha=bg[3])
+        else:
+            self._toon_pass(target, cam, highlight, flip=True, background=premultiplied)
+            out.use()
+            out.viewport = (0, 0, *target.size)
+            if box is None or box != (0, 0, *target.size):
+                # what the ink pass does not touch is background
+                out.clear(*((bg if bg[3] > 0 else (0.0,) * 4) if straight else premultiplied))
+            if box is not None:
+                self._ink_pass(target, scissor=box, straight=straight, bg_alpha=bg[3])
+        target.state, target.offsets = state, offsets.copy()
         return target.read()
+
+    def _dirty_rect(self, moved, before, after, camera: Camera, size):
+        """GL-pixel rectangle (flipped target) holding every pixel that joints ``moved`` (J,)
+        can change between two frames with joint offsets ``before`` and ``after`` (J, 3):
+        the neutral bounds of the vertices those joints influence, grown by the largest
+        displacement any vertex can have in either frame, projected, padded by the ink
+        width. None (redraw everything) when the joints influence no vertex box."""
+        boxes = self._joint_boxes[moved]
+        if not len(boxes) or not np.isfinite(boxes).all():
+            return (0, 0, *size)
+        reach = self._max_weight * max(np.abs(before).max(), np.abs(after).max())
+        lo = boxes[:, 0].min(axis=0) - reach
+        hi = boxes[:, 1].max(axis=0) + reach
+        rect = self._project_box(lo, hi, camera, size, flip=True, pad=self._line_width(size) + 3)
+        return rect if rect is not None else None
 
     def _screen_box(self, camera: Camera, size, flip: bool):
         """The pixel rectangle (x, y, w, h), GL convention, that the posed mesh can cover,
         widened by the ink lines; None when it is off screen."""
         lo, hi = self._bounds
-        reach = float(np.abs(self._joints - self._neutral).max(initial=0.0))
-        lo, hi = lo - reach, hi + reach
+        reach = self._max_weight * float(np.abs(self._joints - self._neutral).max(initial=0.0))
+        pad = 2 * self._line_width(size) + 4
+        return self._project_box(lo - reach, hi + reach, camera, size, flip, pad)
+
+    @staticmethod
+    def _project_box(lo, hi, camera: Camera, size, flip: bool, pad: int):
+        """A world box's screen rectangle (x, y, w, h) in GL pixels, clipped to ``size``;
+        the whole frame when a corner is behind the eye; None when it is off screen."""
         corners = np.array(np.meshgrid(*zip(lo, hi, strict=True))).reshape(3, -1).T
         depth = (np.column_stack([corners, np.ones(8)]) @ camera.view.T)[:, 2]
         if (depth >= -1e-9).any():  # a corner behind the eye: no safe box
@@ -693,7 +771,6 @@ class Renderer:
         if not np.isfinite(px).all():
             return (0, 0, *size)
         w, h = size
-        pad = 2 * self._line_width(size) + 4
         x0 = int(np.floor(px[:, 0].min())) - pad
         x1 = int(np.ceil(px[:, 0].max())) + pad
         y0 = int(np.floor(px[:, 1].min())) - pad
@@ -793,6 +870,15 @@ class Renderer:
         result = np.empty((count, 3), np.float64)
         result[self._perm] = posed
         return result
+
+
+def _intersect(a, b):
+    """Intersection of two (x, y, w, h) rectangles, or None."""
+    x0, y0 = max(a[0], b[0]), max(a[1], b[1])
+    x1, y1 = min(a[0] + a[2], b[0] + b[2]), min(a[1] + a[3], b[1] + b[3])
+    if x1 <= x0 or y1 <= y0:
+        return None
+    return (x0, y0, x1 - x0, y1 - y0)
 
 
 def _ray_plane(origin, direction, corners) -> np.ndarray:

@@ -89,3 +89,28 @@ def test_pick_and_highlight_on_a_shipped_character(crender, shipped, cid):
     ys, _ = np.nonzero(changed(plain, lit, 10))
     assert len(ys) > 20
     assert ys.min() > _y(cam, character.semantic_points()["nose_tip"])
+
+
+@pytest.mark.parametrize("cid", IDS[:2])
+def test_incremental_frames_equal_full_redraws_on_a_character(ctx, shipped, cid):
+    from engine.render import Renderer
+
+    character = shipped[cid]
+    fast = Renderer(ctx, character, size=SIZE, samples=0, incremental=True)
+    full = Renderer(ctx, character, size=SIZE, samples=0, incremental=False)
+    try:
+        cam = fast.front_camera()
+        for region, dy in (
+            ("mouth_lower", 0.2),
+            ("mouth_lower", 0.6),
+            ("lid_L", 0.8),
+            ("cheek_R", -0.4),
+            ("mouth_upper", -0.3),
+        ):
+            joints = posed_joints(character.rig, region, dy)
+            assert np.array_equal(
+                fast.render(joints, cam, background=BG), full.render(joints, cam, background=BG)
+            )
+    finally:
+        fast.release()
+        full.release()

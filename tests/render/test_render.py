@@ -238,3 +238,46 @@ def test_broken_meshes_are_refused_with_a_message(ctx, face):
     parts[0] = 99
     with pytest.raises(ValueError, match="part ids"):
         Renderer(ctx, dataclasses.replace(face, parts=parts), size=(32, 32))
+
+
+@pytest.mark.parametrize("samples", [0, 4])
+def test_incremental_frames_equal_full_redraws(ctx, face, samples):
+    """While a stroke is drawn only joints change: the renderer redraws just the rectangle
+    they can touch, and every frame must still be exactly the full redraw."""
+    from engine.render import Renderer
+
+    fast = Renderer(ctx, face, size=SIZE, samples=samples, incremental=True)
+    full = Renderer(ctx, face, size=SIZE, samples=samples, incremental=False)
+    try:
+        cam = fast.front_camera()
+        frames = [None]
+        frames += [posed_joints(face.rig, "mouth_lower", dy) for dy in (0.1, 0.3, 0.6, 0.2)]
+        frames += [posed_joints(face.rig, "brow_R", dy) for dy in (-0.3, -0.6)]
+        frames += [None, posed_joints(face.rig, "jaw", 0.5)]
+        redrawn = 0
+        for joints in frames:
+            a = fast.render(joints, cam, background=BG)
+            b = full.render(joints, cam, background=BG)
+            assert np.array_equal(a, b)
+            redrawn += fast._targets[("main",)].state is not None
+        assert redrawn == len(frames)
+        # a different camera or highlight is a full redraw, also identical
+        for highlight in (None, "brow_L"):
+            a = fast.render(frames[3], three_quarter(fast.bounds, *SIZE), highlight, BG)
+            b = full.render(frames[3], three_quarter(full.bounds, *SIZE), highlight, BG)
+            assert np.array_equal(a, b)
+    finally:
+        fast.release()
+        full.release()
+
+
+def test_incremental_redraw_is_smaller_than_the_frame(renderer, face):
+    cam = renderer.front_camera()
+    renderer.render(None, cam, background=BG)
+    moved = np.zeros(len(face.rig.joints), bool)
+    moved[face.rig.region_joints["mouth_lower"]] = True
+    offsets = posed_joints(face.rig, "mouth_lower", 0.3) - face.rig.neutral
+    rect = renderer._dirty_rect(moved, np.zeros_like(offsets), offsets, cam, SIZE)
+    assert rect[2] * rect[3] < 0.25 * SIZE[0] * SIZE[1]
+    # and it lies in the lower half of the picture (flipped target: y grows downwards)
+    assert rect[1] > SIZE[1] * 0.5
