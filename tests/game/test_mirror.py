@@ -225,3 +225,26 @@ def test_screenshots(mapp, tmp_path):
     if dest:
         for p in out.iterdir():
             shutil.copy(p, dest)
+
+
+def test_every_hint_has_a_translatable_sentence():
+    """The game's extractable copy of each hint equals the analysis layer's English text."""
+    import itertools
+
+    from analysis.features import FEATURES, MIRROR
+    from analysis.scoring import _hint
+    from game.scenes.camera_common import hint_text
+
+    seen = set()
+    for i, sign, amount, other in itertools.product(
+        range(len(FEATURES)), (1, -1), (0.3, 0.9), (0.0, 1.0)
+    ):
+        diff = np.zeros(len(FEATURES))
+        diff[i] = sign * amount
+        if MIRROR[i] != i:
+            diff[MIRROR[i]] = sign * amount * other  # the other side: the same change or none
+        hint = _hint(diff)
+        assert hint is not None
+        assert hint_text(hint) == hint.text, hint
+        seen.add(hint.text)
+    assert len(seen) >= 60
