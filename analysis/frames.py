@@ -222,7 +222,9 @@ class WebcamSource(_Base):
     ``capture_factory(device)`` returns an object with ``isOpened()``, ``read() -> (ok, frame)``,
     ``set(prop, value)`` and ``release()`` (cv2.VideoCapture by default; tests inject a fake).
     A missing, busy or unplugged camera sets ``state`` and is retried every ``retry_s`` seconds;
-    the source never raises from its thread."""
+    the source never raises from its thread. A device that opens but gives no frame within
+    ``busy_s`` seconds is BUSY (cameras can take a moment to warm up); one that stops giving
+    frames for ``lost_s`` seconds is LOST (unplugged)."""
 
     def __init__(
         self,
@@ -232,16 +234,16 @@ class WebcamSource(_Base):
         fps: float | None = None,
         capture_factory: CaptureFactory | None = None,
         retry_s: float = 1.0,
-        busy_after: int = 10,
-        lost_after: int = 5,
+        busy_s: float = 3.0,
+        lost_s: float = 1.0,
         clock: Callable[[], float] = time.monotonic,
     ):
         self.device = device
         self.width, self.height, self.fps = width, height, fps
         self._factory = capture_factory or (lambda i: cv2.VideoCapture(i))
         self.retry_s = retry_s
-        self.busy_after = busy_after
-        self.lost_after = lost_after
+        self.busy_s = busy_s
+        self.lost_s = lost_s
         self._clock = clock
         self._lock = threading.Lock()
         self._frame: np.ndarray | None = None
@@ -289,8 +291,8 @@ class WebcamSource(_Base):
 
     def _run(self) -> None:
         cap = None
-        failures = 0
         had_frames = False
+        since = self._clock()  # when the device was opened or last gave a frame
         while not self._stop.is_set():
             if cap is None:
                 cap = self._open()
@@ -298,28 +300,29 @@ class WebcamSource(_Base):
                     self._set_state(SourceState.LOST if had_frames else SourceState.NO_CAMERA)
                     self._stop.wait(self.retry_s)
                     continue
-                failures = 0
+                since = self._clock()
             try:
                 ok, frame = cap.read()
             except Exception as exc:
                 log.info("camera %s read failed: %s", self.device, exc)
                 ok, frame = False, None
+            now = self._clock()
             if ok and frame is not None:
                 if self.state in (SourceState.LOST, SourceState.BUSY, SourceState.NO_CAMERA):
                     self.reconnects += 1
-                failures = 0
                 had_frames = True
+                since = now
                 with self._lock:
                     self._frame = frame
                     self._frame_id += 1
                     self.frames_captured += 1
                 self._set_state(SourceState.OK)
                 continue
-            failures += 1
-            if had_frames and failures >= self.lost_after:
+            # no frame: a camera warming up gets busy_s, a running one lost_s
+            if self.state is SourceState.OK and now - since >= self.lost_s:
                 self._set_state(SourceState.LOST)
-            elif not had_frames and failures >= self.busy_after:
-                self._set_state(SourceState.BUSY)
+            elif self.state is not SourceState.OK and now - since >= self.busy_s:
+                self._set_state(SourceState.LOST if had_frames else SourceState.BUSY)
             else:
                 self._stop.wait(0.005)
                 continue

@@ -178,7 +178,7 @@ def test_no_camera_is_a_state_not_a_crash_and_it_is_found_when_plugged_in():
 def test_busy_camera_and_unplugged_mid_session_then_reconnect():
     world = fake_world(busy=True)
     cam = WebcamSource(
-        0, capture_factory=lambda i: FakeCamera(world, i), retry_s=0.02, busy_after=3
+        0, capture_factory=lambda i: FakeCamera(world, i), retry_s=0.02, busy_s=0.05, lost_s=0.05
     )
     try:
         assert wait_for(lambda: cam.state is SourceState.BUSY)
@@ -232,3 +232,23 @@ def test_mirroring_a_preview_moves_points_with_the_pixels():
     m = mirror_frame(f)
     ys, xs = np.nonzero(m[..., 0])
     np.testing.assert_allclose(mirror_points(np.array([[1.0, 2.0]]), 10), [[xs[0], ys[0]]])
+
+
+def test_a_camera_warming_up_is_not_called_busy():
+    world = fake_world(busy=True)
+
+    class WarmingUp(FakeCamera):
+        reads = 0
+
+        def read(self):
+            WarmingUp.reads += 1
+            if WarmingUp.reads > 8:
+                world["busy"] = False
+            return super().read()
+
+    cam = WebcamSource(0, capture_factory=lambda i: WarmingUp(world, i), busy_s=2.0)
+    try:
+        assert cam.wait_frame() is not None and cam.state is SourceState.OK
+        assert world["opens"] == 1  # never given up and reopened
+    finally:
+        cam.close()
