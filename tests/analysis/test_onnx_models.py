@@ -304,3 +304,27 @@ def test_nhwc_bgr_model_and_every_point_space(tmp_path, space, encode):
     frame = np.zeros((200, 200, 3), np.uint8)
     lm = model.landmarks(frame, frame[..., 0], box)
     np.testing.assert_allclose(lm, np.array([20.0, 10.0]) + template * 120.0, atol=1e-3)
+
+
+def test_a_mediapipe_style_468_point_model_with_xyz_output(tmp_path):
+    """468 (x, y, z) points in input pixels of a 192x192 crop, like MediaPipe's face mesh."""
+    rng = np.random.default_rng(5)
+    xyz = np.concatenate([rng.uniform(20, 170, (468, 2)), rng.normal(0, 5, (468, 1))], axis=1)
+    path = mean_linear_model(tmp_path / "mesh.onnx", "input_1", [1, 192, 192, 3], "conv2d_21",
+                             np.zeros(468 * 3), xyz.reshape(-1))  # fmt: skip
+    sidecar = {
+        "schema": "buildaface.onnx-model/1",
+        "role": "landmarks",
+        "input": {"layout": "NHWC", "colour": "rgb", "size": [192, 192], "scale": 1 / 127.5,
+                  "mean": 1.0, "crop": 1.0},
+        "output": {"kind": "points", "space": "crop_pixels", "layout": "mediapipe468"},
+    }  # fmt: skip
+    sidecar_path(path).write_text(json.dumps(sidecar))
+    model = load_model(path)
+    box = np.array([10.0, 20.0, 106.0, 116.0])  # 96 px crop: half the input size
+    frame = np.zeros((150, 150, 3), np.uint8)
+    lm = model.landmarks(frame, frame[..., 0], box)
+    np.testing.assert_allclose(lm, box[:2] + xyz[:, :2] / 2.0, atol=1e-3)
+    pts = semantic_points(lm, "mediapipe468")
+    np.testing.assert_allclose(pts[SEMANTIC_INDEX["nose_tip"]], lm[1])
+    np.testing.assert_allclose(pts[SEMANTIC_INDEX["chin"]], lm[152])
