@@ -1120,8 +1120,8 @@ def generate(pr: FaceParams) -> FaceModel:
         d[f"brow_{name}"] = 0.55 * pr.eye_radius + 0.02
         d[f"cheek_{name}"] = 0.09
     d["nose"] = 0.07
-    d["mouth_upper"] = 0.07 + 0.1 * hw
-    d["mouth_lower"] = 0.16 + 0.12 * hw
+    d["mouth_upper"] = 0.08 + 0.12 * hw
+    d["mouth_lower"] = 0.19 + 0.15 * hw
     d["jaw"] = 0.2
     default_d = np.array([d[r] for r in L.REGIONS])
 
