@@ -58,7 +58,7 @@ DB_FILENAME = "buildaface.db"
 
 
 def _dumps(value: Any) -> str:
-    return json.dumps(value, separators=(",", ":"), ensure_ascii=False, sort_keys=True)
+    return json.dumps(value, separators=(",", ":"), ensure_ascii=False, sort_keys=True, default=str)
 
 
 def _loads(text: str | None) -> Any:

@@ -399,3 +399,10 @@ def test_session_runner_attempts(db):
     assert db.session(run.session.id).ended_at == t[0]
     kinds = [e.kind for e in db.events(session_id=run.session.id)]
     assert kinds[0] == "session_start" and kinds[-1] == "session_end"
+
+
+def test_event_fields_of_any_type_are_stored(db, tmp_path):
+    log = StorageEventLog(db, clock=lambda: 1.0)
+    log.record("timeline_saved", path=tmp_path / "a.json", keys=(1, 2), ok=True)
+    [e] = db.events()
+    assert e.data == {"path": str(tmp_path / "a.json"), "keys": [1, 2], "ok": True}
