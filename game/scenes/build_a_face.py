@@ -75,6 +75,7 @@ class BuildAFaceScene(UIScene):
         bar = self.px(84)
         strip_h = self.px(158)
         tools_w = self.px(92)
+        self.thumb_px = self.px(THUMB)
         b = self.px(72)
         mid_top = bar + m
         mid_h = h - bar - strip_h - 3 * m
@@ -255,7 +256,7 @@ class BuildAFaceScene(UIScene):
 
     def _thumb_of(self, cid: str):
         try:
-            return thumbnails(self.app, THUMB).get(cid)
+            return thumbnails(self.app, self.thumb_px).get(cid)
         except Exception as exc:
             log.info("no thumbnail: %s", exc)
             return None
@@ -375,7 +376,7 @@ class BuildAFaceScene(UIScene):
     # --- timeline ---------------------------------------------------------------------------
     def _thumbnail(self, pose: Pose):
         try:
-            return self.view.thumbnail(self.editor.joints_for(pose), (THUMB, THUMB))
+            return self.view.thumbnail(self.editor.joints_for(pose), (self.thumb_px, self.thumb_px))
         except Exception as exc:
             log.info("thumbnail failed: %s", exc)
             return None

@@ -29,8 +29,16 @@ def _build_a_face(app):
     return BuildAFaceScene(app)
 
 
+def _has_characters(app) -> bool:
+    from game.scenes.character_select import load_characters
+
+    return bool(load_characters(app))
+
+
 MODES: list[ModeEntry] = [
-    ModeEntry("build", "draw_on_panel", "Build a Face", _build_a_face, color=theme.GREEN_SOFT),
+    ModeEntry(
+        "build", "draw_on_panel", "Build a Face", _build_a_face, _has_characters, theme.GREEN_SOFT
+    ),
 ]
 
 

@@ -55,7 +55,7 @@ class TimelineStrip(Widget):
     def tile_size(self, n: int | None = None) -> int:
         n = len(self.keys) if n is None else n
         kr = self.keys_rect
-        side = min(kr.h - 8, 112)
+        side = kr.h - 8
         if n:
             side = min(side, (kr.w - 8) // n - 8)
         return max(64, side)

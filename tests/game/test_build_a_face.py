@@ -253,3 +253,29 @@ def test_a_face_curve_can_be_edited_on_the_panel(face):
     after = scene.editor.pose.curves["mouth_upper"]
     assert after.kind == "canvas" and after.points[2, 1] > before[2, 1] + 0.1
     np.testing.assert_allclose(after.points[[0, 1, 3, 4]], before[[0, 1, 3, 4]], atol=1e-9)
+
+
+def test_without_gl_the_simple_preview_still_plays(make_app):
+    from game.scenes.build_a_face import BuildAFaceScene
+
+    app = make_app(gl="none")
+    scene = app.push(BuildAFaceScene(app))
+    assert scene.view.backend == "software"
+    before = scene.view.image(scene.editor.joints)
+    drag(app, canvas_stroke_points(scene, "mouth_lower", "smile"))
+    after = scene.view.image(scene.editor.joints)
+    assert _diff(before, after, _box(scene, "mouth_lower")) > 1.0
+    assert before[..., 3].max() == 255  # something was drawn
+
+
+def test_mode_select_lists_only_modes_that_exist(make_app):
+    from game.scenes.mode_select import ModeSelectScene
+
+    class NoCharacters:
+        def list(self):
+            return []
+
+    app = make_app(provider=NoCharacters())
+    scene = app.push(ModeSelectScene(app))
+    names = [getattr(w, "name", "") for w in scene.ui.widgets]
+    assert "mode_build" not in names and "back" in names
