@@ -211,8 +211,9 @@ class Renderer:
 
     ``skinning``: ``"gpu"`` (vertex shader, joint offsets as a uniform array), ``"cpu"``
     (sparse-matrix skinning in numpy, positions written to the vertex buffer) or ``"auto"``:
-    CPU on software rasterizers (llvmpipe, where vertex shading is CPU work done per pass,
-    measured faster, see docs/rendering.md), GPU on real GPUs.
+    CPU on software rasterizers (llvmpipe: vertex shading is CPU work there; measured equal
+    within the noise, and the CPU path's vertex stage reads fewer attributes, see
+    docs/rendering.md), GPU on real GPUs.
 
     ``samples``: MSAA samples (clamped to what the context supports); None picks 0 on software
     rasterizers (MSAA doubles llvmpipe's raster cost; the ink lines hide most stair-steps)
