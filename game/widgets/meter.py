@@ -129,7 +129,8 @@ class Meter(Widget):
             if goal is None:
                 continue  # resting: keep the last value, drawn dimmed
             self.shown[a] += (goal - self.shown[a]) * k
-            n = stars_for(goal, self.stars)
+            # a star lights when the bar reaches it (and goes out when the score drops)
+            n = stars_for(self.shown[a] + 0.5, self.stars)
             for i in range(self.earned[a], n):
                 self.pop[(a, i)] = STAR_POP_S
             self.earned[a] = n

@@ -410,3 +410,28 @@ def test_screenshots(mapp, tmp_path):
     if dest:
         for p in out.iterdir():
             shutil.copy(p, dest)
+
+
+def test_meter_eases_and_lights_stars_as_the_bar_reaches_them(app):
+    from game.widgets.meter import STARS, Meter, stars_for
+
+    assert [stars_for(v) for v in (None, 0, 39.9, 40, 61, 80, 100)] == [0, 0, 0, 1, 2, 3, 3]
+    m = Meter((0, 0, 400, 120))
+    m.set_scores({"brows": 90, "eyes": 50, "mouth": 10})
+    m.update(DT)
+    assert 0 < m.shown["brows"] < 20 and m.stars_earned("brows") == 0  # still filling
+    for _ in range(120):
+        m.update(DT)
+    assert m.shown["brows"] == pytest.approx(90, abs=0.5)
+    assert [m.stars_earned(a) for a in ("brows", "eyes", "mouth")] == [3, 1, 0]
+    assert m.total_stars == 4 and STARS == (40.0, 60.0, 80.0)
+    m.wait("I can't see you")
+    for _ in range(60):
+        m.update(DT)
+    assert m.waiting and all(v is None for v in m.target.values())
+    assert m.shown["brows"] == pytest.approx(90, abs=0.5)  # rests (dimmed), never drops to 0
+    m.draw(app.screen)  # draws without a score
+    m.set_scores({"brows": 30, "eyes": 50, "mouth": 10})
+    for _ in range(120):
+        m.update(DT)
+    assert m.stars_earned("brows") == 0  # a star goes out again when the score drops
