@@ -20,7 +20,7 @@ uniform vec4 u_screen;             // 2/width, 2/height, proj[0][0], proj[1][1]
 out vec4 f_color;
 
 float band(float x, float edge) {
-    return smoothstep(edge - 0.025, edge + 0.025, x);
+    return smoothstep(edge - 0.05, edge + 0.05, x);
 }
 
 void main() {
@@ -36,8 +36,8 @@ void main() {
         color = base * (0.8 + 0.25 * max(dot(n, u_light), 0.0));  // dark interior
     } else {
         float d = dot(n, u_light);
-        float lit = band(d, 0.30);
-        float mid = band(d, -0.20);
+        float lit = band(d, 0.12);
+        float mid = band(d, -0.30);
         vec3 shadow = base * u_shadow_tint;
         color = mix(mix(shadow, mix(shadow, base, 0.7), mid), base, lit);
         color += base * 0.07 * max(dot(n, u_fill), 0.0);
