@@ -139,6 +139,8 @@ class App:
             self.data_dir / "logs" / f"session-{session}.jsonl", wall_clock, session
         )
         self.sounds = Sounds(self.settings.sound)
+        if self.settings.music:
+            self.sounds.set_music(True)
         self.scenes: list[Scene] = []
         self.time = 0.0  # game time, advanced only by step(dt)
         self.last_input = 0.0
@@ -269,6 +271,10 @@ class App:
     def set_sound(self, on: bool) -> None:
         self.sounds.set_enabled(on)
         self.update_settings(sound=on)
+
+    def set_music(self, on: bool) -> None:
+        self.sounds.set_music(on)
+        self.update_settings(music=on)
 
     def update_settings(self, **changes) -> None:
         from dataclasses import replace
@@ -435,7 +441,9 @@ class App:
         pygame.draw.arc(
             ring, (*ACCENT, 200), rect, math.pi / 2, math.pi / 2 + 2 * math.pi * prog, 8
         )
-        self.screen.blit(ring, (int(x) - 60, int(y) - 60))
+        w, h = self.size  # the ring stays whole on screen, next to the finger
+        cx, cy = min(max(int(x), 60), w - 60), min(max(int(y), 60), h - 60)
+        self.screen.blit(ring, (cx - 60, cy - 60))
 
     def run(self, max_frames: int | None = None, on_first_frame: Callable | None = None) -> None:
         """The real loop: 60 fps pacing with pygame's clock."""

@@ -46,11 +46,54 @@ def synthesize(notes: list[tuple[float, float, float, float]], rate: int = RATE)
     return out.astype(np.float32)
 
 
+PENTATONIC = (261.63, 293.66, 329.63, 392.0, 440.0, 523.25)
+
+
+def music_loop(rate: int = RATE, bpm: float = 66.0, bars: int = 4, seed: int = 7) -> np.ndarray:
+    """A calm looping tune (mono float32): soft pentatonic notes over a quiet open fifth.
+    Deterministic; starts and ends at silence so the loop has no click."""
+    beat = 60.0 / bpm
+    beats = bars * 4
+    n = int(beats * beat * rate)
+    out = np.zeros(n, np.float64)
+    t_all = np.arange(n) / rate
+    for f, g in ((130.81, 0.05), (196.0, 0.035)):  # the pad: C3 + G3, slowly breathing
+        out += (
+            g
+            * np.sin(2 * np.pi * f * t_all)
+            * (0.75 + 0.25 * np.sin(2 * np.pi * t_all / (beats * beat)))
+        )
+    rng = np.random.default_rng(seed)
+    step = 2
+    for b in range(beats):
+        if b % 4 == 3 and rng.random() < 0.6:
+            continue  # breathing space
+        step = int(np.clip(step + rng.choice([-1, 0, 1, 1, -1, 2, -2]), 0, len(PENTATONIC) - 1))
+        freq = PENTATONIC[step]
+        dur = beat * (2.0 if b % 4 == 2 else 1.2)
+        m = int(dur * rate)
+        t = np.arange(m) / rate
+        env = np.minimum(1.0, t / 0.04) * np.exp(-t * 3.0 / dur)
+        i = int(b * beat * rate)
+        seg = 0.12 * env * (np.sin(2 * np.pi * freq * t) + 0.2 * np.sin(4 * np.pi * freq * t))
+        end = min(n, i + m)
+        out[i:end] += seg[: end - i]
+    fade = int(0.05 * rate)
+    out[:fade] *= np.linspace(0, 1, fade)
+    out[-fade:] *= np.linspace(1, 0, fade)
+    peak = np.abs(out).max()
+    if peak > 0.35:
+        out *= 0.35 / peak
+    return out.astype(np.float32)
+
+
 class Sounds:
     """``play(name)`` plays one of :data:`EFFECTS` when enabled and a mixer is available."""
 
-    def __init__(self, enabled: bool = True, volume: float = 0.5) -> None:
+    def __init__(self, enabled: bool = True, volume: float = 0.5, music: bool = False) -> None:
         self.enabled = enabled
+        self.music = False
+        self._music_sound = None
         self.volume = volume
         self._sounds: dict = {}
         self._ready: bool | None = None
@@ -85,9 +128,26 @@ class Sounds:
         if self._init() and name in self._sounds:
             self._sounds[name].play()
 
+    def set_music(self, on: bool) -> None:
+        """Start or stop the looping tune (quiet, under the effects)."""
+        self.music = on
+        if not self._init():
+            return
+        import pygame
+
+        if on:
+            if self._music_sound is None:
+                freq, _size, channels = pygame.mixer.get_init()
+                pcm = (music_loop(freq) * 32767).astype(np.int16)
+                data = np.repeat(pcm[:, None], channels, axis=1) if channels > 1 else pcm
+                self._music_sound = pygame.sndarray.make_sound(np.ascontiguousarray(data))
+                self._music_sound.set_volume(0.6)
+            self._music_sound.play(loops=-1)
+        elif self._music_sound is not None:
+            self._music_sound.stop()
+
     def set_enabled(self, on: bool) -> None:
         self.enabled = on
         if not on and self._ready:
-            import pygame
-
-            pygame.mixer.stop()
+            for snd in self._sounds.values():
+                snd.stop()

@@ -21,6 +21,7 @@ class GrownUpsScene(UIScene):
         items = [
             ("back", _("Back"), self.app.pop, "back", theme.GREEN_SOFT),
             (self._sound_icon(), _("Sound"), self.toggle_sound, "sound", theme.PANEL),
+            (self._music_icon(), _("Music"), self.toggle_music, "music", theme.PANEL),
             ("clock", _("Idle"), self.cycle_idle, "idle", theme.PANEL),
             ("home", _("Start"), self.app.go_start, "start", theme.PANEL),
             ("exit", _("Leave"), self.app.quit, "quit", theme.PEACH_SOFT),
@@ -32,6 +33,13 @@ class GrownUpsScene(UIScene):
 
     def _sound_icon(self) -> str:
         return "sound_on" if self.app.sounds.enabled else "sound_off"
+
+    def _music_icon(self) -> str:
+        return "music_on" if self.app.sounds.music else "music_off"
+
+    def toggle_music(self) -> None:
+        self.app.set_music(not self.app.sounds.music)
+        self.build()
 
     def toggle_sound(self) -> None:
         self.app.set_sound(not self.app.sounds.enabled)

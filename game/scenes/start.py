@@ -80,6 +80,12 @@ class StartScene(UIScene):
             self.toggle_sound,
             name="sound",
         )
+        self.music = self.button(
+            pygame.Rect(w - 2 * (m + b), h - m - b, b, b),
+            "music_on" if self.app.sounds.music else "music_off",
+            self.toggle_music,
+            name="music",
+        )
         self.lang = self.button(
             pygame.Rect(m, h - m - b, b, b),
             None,
@@ -99,6 +105,10 @@ class StartScene(UIScene):
     def toggle_sound(self) -> None:
         self.app.set_sound(not self.app.sounds.enabled)
         self.sound.icon_name = self._sound_icon()
+
+    def toggle_music(self) -> None:
+        self.app.set_music(not self.app.sounds.music)
+        self.music.icon_name = "music_on" if self.app.sounds.music else "music_off"
 
     def toggle_language(self) -> None:
         from game import i18n

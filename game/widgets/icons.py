@@ -273,6 +273,25 @@ def _sound_off(g, s, c):
     pygame.draw.line(g, c, (s * 0.84, s * 0.38), (s * 0.62, s * 0.62), w)
 
 
+@_icon("music_on")
+def _music_on(g, s, c):
+    w = _w(s, 0.07)
+    for x in (0.3, 0.68):
+        pygame.draw.ellipse(g, c, (s * (x - 0.13), s * 0.66, s * 0.22, s * 0.16))
+        pygame.draw.line(g, c, (s * (x + 0.07), s * 0.72), (s * (x + 0.07), s * 0.22), w)
+    pygame.draw.polygon(
+        g,
+        c,
+        [(s * 0.37, s * 0.18), (s * 0.75, s * 0.12), (s * 0.75, s * 0.24), (s * 0.37, s * 0.3)],
+    )
+
+
+@_icon("music_off")
+def _music_off(g, s, c):
+    _music_on(g, s, c)
+    pygame.draw.line(g, c, (s * 0.14, s * 0.14), (s * 0.86, s * 0.86), _w(s, 0.08))
+
+
 @_icon("back")
 def _back(g, s, c):
     w = _w(s, 0.11)

@@ -188,3 +188,18 @@ def test_window_resize_lays_every_scene_out_again(app):
     assert app.size == (1024, 768) and scene.size == (1024, 768)
     assert scene.sketch_rect != wide and app.screen.get_rect().contains(scene.sketch_rect)
     assert app.scenes[0].size == (1024, 768)
+
+
+def test_the_corner_press_never_taps_the_button_beneath(make_app):
+    from game.scenes.build_a_face import BuildAFaceScene
+
+    app = make_app(kiosk=True)
+    app.push(StartScene(app))
+    scene = app.push(BuildAFaceScene(app))
+    back = scene.find_button("back").rect
+    assert back.left < 88 and back.top < 88  # the back button sits in a corner
+    release = _hold_corner(app, CORNER_HOLD_S + 0.1, x=back.x + 10, y=back.y + 10)
+    assert isinstance(app.top, PinPadScene)
+    release()
+    tap(app, *app.top.find_button("close").rect.center)
+    assert app.top is scene  # still in the game: the long press was not a "back"

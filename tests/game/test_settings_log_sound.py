@@ -115,3 +115,25 @@ def test_sound_toggle_button_saves_the_setting(app, data_dir):
     tap_button(app, scene, "sound")
     assert not app.sounds.enabled and scene.find_button("sound").icon_name == "sound_off"
     assert load_settings(data_dir / "settings.json").sound is False
+
+
+def test_music_loop_is_calm_and_loops_without_a_click():
+    from game.sound import music_loop
+
+    m = music_loop()
+    assert 8 < len(m) / RATE < 30
+    assert np.abs(m).max() <= 0.35 + 1e-6
+    assert abs(m[0]) < 1e-3 and abs(m[-1]) < 1e-3
+    np.testing.assert_array_equal(m, music_loop())  # deterministic
+
+
+def test_music_toggle_saves_the_setting(app, data_dir):
+    from game.scenes.start import StartScene
+    from tests.game.helpers import tap_button
+
+    scene = app.push(StartScene(app))
+    app.step(1 / 60)
+    assert not app.sounds.music
+    tap_button(app, scene, "music")
+    assert app.sounds.music and scene.find_button("music").icon_name == "music_on"
+    assert load_settings(data_dir / "settings.json").music is True
