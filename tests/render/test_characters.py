@@ -67,7 +67,7 @@ def test_mouth_and_brow_poses_change_only_their_part_of_the_face(crender, shippe
     assert np.nonzero(diff)[0].min() > _y(cam, sem["nose_tip"])
     raised = posed_joints(character.rig, "brow_L", -0.45)
     diff = changed(neutral, crender.render(raised, cam, background=BG))
-    assert diff.sum() > 20
+    assert diff.sum() > 5  # Mia's fringe covers most of her brows: few pixels, but some
     eye_top = min(_y(cam, sem["eye_top_L"]), _y(cam, sem["eye_top_R"]))
     assert np.nonzero(diff)[0].max() < eye_top
 
