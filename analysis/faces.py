@@ -14,6 +14,7 @@ Any landmark model with the ``Landmarker`` shape can replace dlib's (analysis.on
 from __future__ import annotations
 
 import logging
+import threading
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -61,13 +62,33 @@ class Landmarker(Protocol):
         ...
 
 
+_PREDICTORS: dict[str, object] = {}
+_PREDICTORS_LOCK = threading.Lock()
+_DETECTOR_LOCK = threading.Lock()
+
+
+def _load_predictor(path: str):
+    """dlib's shape predictor at ``path`` (or its frontal face detector for the path
+    "frontal_face_detector"), loaded once per process (~0.4-1 s each; read-only after)."""
+    with _PREDICTORS_LOCK:
+        if path not in _PREDICTORS:
+            dlib = require_dlib()
+            try:
+                if path == "frontal_face_detector":
+                    _PREDICTORS[path] = dlib.get_frontal_face_detector()
+                else:
+                    _PREDICTORS[path] = dlib.shape_predictor(path)
+            except RuntimeError as exc:
+                raise ValueError(f"{path}: not a dlib shape predictor model ({exc})") from exc
+        return _PREDICTORS[path]
+
+
 class DlibDetector:
     """dlib's frontal HOG face detector. ``max_width``: larger frames are shrunk first (speed);
     ``upsample``: dlib's pyramid upsampling (finds faces below ~80 px at a cost)."""
 
     def __init__(self, upsample: int = 0, max_width: int = 640):
-        dlib = require_dlib()
-        self._detector = dlib.get_frontal_face_detector()
+        self._detector = _load_predictor("frontal_face_detector")
         self.upsample = upsample
         self.max_width = max_width
         self.last_scores = np.zeros(0)  # the detector's confidence per box of the last detect()
@@ -77,7 +98,8 @@ class DlibDetector:
         if self.max_width and grey.shape[1] > self.max_width:
             scale = self.max_width / grey.shape[1]
             grey = cv2.resize(grey, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
-        rects, scores, _ = self._detector.run(np.ascontiguousarray(grey), self.upsample, 0.0)
+        with _DETECTOR_LOCK:  # dlib's object detector is not safe to share across threads
+            rects, scores, _ = self._detector.run(np.ascontiguousarray(grey), self.upsample, 0.0)
         boxes = np.array(
             [[r.left(), r.top(), r.right(), r.bottom()] for r in rects], dtype=np.float64
         ).reshape(-1, 4)
@@ -95,10 +117,7 @@ class DlibLandmarker:
     def __init__(self, model_path: str | None = None):
         dlib = require_dlib()
         path = model_path or str(dlib_model_path())
-        try:
-            self._predictor = dlib.shape_predictor(path)
-        except RuntimeError as exc:
-            raise ValueError(f"{path}: not a dlib shape predictor model ({exc})") from exc
+        self._predictor = _load_predictor(path)
         self._rect = dlib.rectangle
 
     def landmarks(self, frame: np.ndarray, grey: np.ndarray, box: np.ndarray) -> np.ndarray:
