@@ -275,12 +275,7 @@ class Renderer:
             return
         for key in [k for k in self._targets if k == ("main",)]:
             self._targets.pop(key).release()
-        if self._pick_target is not None:
-            for att in self._pick_target.color_attachments:
-                att.release()
-            self._pick_target.depth_attachment.release()
-            self._pick_target.release()
-            self._pick_target = None
+        self._release_pick_target()
         self._size = (width, height)
 
     def _target(self, key, size, output: bool = True, samples: int | None = None) -> _Target:
@@ -437,9 +432,18 @@ class Renderer:
         for t in self._targets.values():
             t.release()
         self._targets.clear()
+        self._release_pick_target()
         for prog in self._programs.values():
             prog.release()
         self._programs.clear()
+
+    def _release_pick_target(self) -> None:
+        if self._pick_target is not None:
+            for att in self._pick_target.color_attachments:
+                att.release()
+            self._pick_target.depth_attachment.release()
+            self._pick_target.release()
+            self._pick_target = None
 
     # --- per-frame state ------------------------------------------------------------------
     @property
