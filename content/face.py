@@ -70,6 +70,7 @@ class FaceParams:
     pupil_deg: float = 17.0
     lid_open_deg: float = 24.0  # pitch of the upper lid rim above the eye's centre
     lashes: bool = False  # girl-style flicked lashes at the outer corner
+    lid_fold: float = 0.5  # swelling of the skin over the eye, in eye radii
     # brows
     brow_gap: float = 0.17  # from the eye centre's top to the brow
     brow_length: float = 0.30
@@ -180,6 +181,11 @@ class Head:
             bx = pr.eye_x * s
             by = pr.eye_y + pr.eye_radius * pr.eye_aspect + 0.05
             r += pr.brow_ridge * _gauss(b, (bx, by, fz(bx, by)), (0.16, 0.06, 0.3))
+            # the upper-lid fold: skin swelling over the top of the eye, under which the lid
+            # shell's upper rows are tucked
+            my = pr.eye_y + 0.85 * pr.eye_radius * pr.eye_aspect
+            mr = pr.eye_radius
+            r += pr.lid_fold * mr * _gauss(b, (bx, my, fz(bx, my)), (1.0 * mr, 0.42 * mr, 0.3))
         r += pr.chin * _gauss(b, (0, -0.86, fz(0, -0.86)), (0.17, 0.12, 0.3))
         if pr.muzzle:
             my = pr.mouth_y + 0.13
@@ -658,7 +664,9 @@ class _Builder:
         srow_v = np.concatenate([sr.ravel(), sr.ravel()])
         phi_v = np.concatenate([ph.ravel(), ph.ravel()])
         s_face = srow_v[faces].mean(axis=1)
-        fparts = np.where(s_face < 0.045, P["lash"], P["skin"])
+        phi_face = np.abs(phi_v[faces]).max(axis=1)
+        # the lash band along the visible rim only (not the shell's buried side edges)
+        fparts = np.where((s_face < 0.045) & (phi_face < np.radians(80)), P["lash"], P["skin"])
         piece = geo.Piece(f"lid_{s}", verts, faces, fparts, {"lid_s": srow_v, "lid_phi": phi_v})
         self.pieces.append(piece)
         # the rim's middle vertex (outer surface) is eye_top
@@ -1062,6 +1070,8 @@ def generate(pr: FaceParams) -> FaceModel:
         # a closing lid stays in front of it) and tucked under the skin above it (so a raised
         # lid slides under the brow instead of onto it)
         target = np.maximum(dome_z, q[:, 2] - 0.3)
+        above = geo.smoothstep(j0[1], j0[1] + 0.3, q[:, 1])
+        target = target - above * np.maximum(0.0, target - (q[:, 2] - 0.12))
         push = np.where((inside > 0) & (q[:, 2] > -0.5), target - q[:, 2], 0)
         q[:, 2] += push * mask
         moved = np.abs(push * mask) > 0
