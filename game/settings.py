@@ -14,8 +14,6 @@ import os
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from engine.files import FileFormatError, load_json, write_atomic
-
 log = logging.getLogger(__name__)
 
 SCHEMA = "buildaface.settings/1"
@@ -61,6 +59,8 @@ class Settings:
 
     @classmethod
     def from_dict(cls, data: dict, path=None) -> Settings:
+        from engine.files import FileFormatError
+
         kw = {}
         for key in ("sound", "music"):
             if key in data:
@@ -98,6 +98,10 @@ def settings_path(data_dir: Path | None = None) -> Path:
 
 def load_settings(path: Path) -> Settings:
     """Settings from ``path``; defaults when the file is missing or invalid (never raises)."""
+    if not Path(path).exists():  # the first start: no need to load the engine's file helpers
+        return Settings()
+    from engine.files import FileFormatError, load_json
+
     try:
         return Settings.from_dict(load_json(path, SCHEMA), path)
     except FileNotFoundError:
@@ -114,4 +118,6 @@ def load_settings(path: Path) -> Settings:
 
 
 def save_settings(path: Path, settings: Settings) -> None:
+    from engine.files import write_atomic
+
     write_atomic(path, json.dumps(settings.to_dict(), indent=2) + "\n")

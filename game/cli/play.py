@@ -45,6 +45,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
+def connect_therapist_area(app) -> None:
+    """Plug the therapist area and its database in when they are installed; the game plays
+    without them (built-in grown-ups area, JSON-lines interaction log)."""
+    import logging
+
+    try:
+        from game.scenes.therapist import install
+    except ImportError:
+        return
+    try:
+        install(app)
+    except Exception as exc:  # the child's game must start even if the database cannot
+        logging.getLogger(__name__).warning("therapist area not connected: %s", exc)
+
+
 def _screenshot_provider(args):
     """The shipped characters; the renderer's synthetic test face while none are shipped."""
     try:
@@ -70,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
     from game.scenes.start import StartScene
 
     app = App(args.size, fullscreen=args.fullscreen, kiosk=args.kiosk)
+    connect_therapist_area(app)
     app.push(StartScene(app))
     if args.startup_probe:
 
