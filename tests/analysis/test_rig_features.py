@@ -82,3 +82,31 @@ def test_each_preset_is_its_own_best_match(avatar, presets):
 
 def test_the_neutral_preset_is_close_to_the_rest_pose(avatar, presets):
     assert np.abs(rel(avatar, presets, "neutral")).max() < 0.35
+
+
+def test_a_real_smile_through_the_live_pipeline_matches_joy(presets, tracker, astronaut_bgr):
+    """The astronaut's recorded frames through the mirrored live Analyzer: joy wins over
+    surprise and sadness on the boy, and the hint for surprise asks for an open mouth or
+    raised brows (what surprise has and her smile lacks)."""
+    from analysis.pipeline import Analyzer, Gate
+    from tests.analysis.conftest import moving_sequence
+
+    avatar = AvatarFeatures(content.load_character("boy"), presets)
+    frames, _, _ = moving_sequence(astronaut_bgr, steps=6)
+    finals = {}
+    for name in ("joy", "surprise", "sadness"):
+        analyzer = Analyzer(tracker, mirrored=True)
+        analyzer.set_target(avatar.target(presets[name], name))
+        results = [analyzer.process(f, i / 30) for i, f in enumerate(frames)]
+        assert all(r.gate is Gate.OK for r in results)
+        finals[name] = results[-1].score
+    assert finals["joy"].overall > finals["surprise"].overall + 25
+    assert finals["joy"].overall > finals["sadness"].overall + 15
+    # the hint goes the right way: surprise has raised brows, wide eyes, an open mouth and no
+    # smile; sadness has lowered lip corners and no wide smile
+    expected = {"mouth_open": 1, "brow_raise": 1, "eye_open": 1, "lip_corner_lift": -1,
+                "mouth_width": -1, "jaw_drop": 1, "mouth_roundness": 1}  # fmt: skip
+    hint = finals["surprise"].hint
+    assert expected[hint.feature] == hint.direction, hint
+    hint = finals["sadness"].hint
+    assert hint.feature in ("lip_corner_lift", "mouth_width", "mouth_open") and hint.direction == -1
