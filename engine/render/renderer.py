@@ -544,8 +544,8 @@ class Renderer:
         proj = camera.proj
         if flip:
             proj = np.diag([1.0, -1.0, 1.0, 1.0]) @ proj
-        self._set(prog, "u_view", np.ascontiguousarray(camera.view.T, np.float32))
-        self._set(prog, "u_proj", np.ascontiguousarray(proj.T, np.float32))
+        self._set(prog, "u_mvp", np.ascontiguousarray((proj @ camera.view).T, np.float32))
+        self._set(prog, "u_nview", np.ascontiguousarray(camera.view[:3, :3].T, np.float32))
         self._set(prog, "u_offsets", self._offsets)
         self._set(prog, "u_palette", self._palette)
         self._set(prog, "u_mode", self._modes)

@@ -3,8 +3,8 @@ in vec3 in_pos;
 in ivec4 in_joints;
 in vec4 in_weights;
 
-uniform mat4 u_view;
-uniform mat4 u_proj;
+uniform mat4 u_mvp;   // proj * view
+uniform mat3 u_nview; // the view's rotation, for normals
 
 #include "common_skin.glsl"
 
@@ -13,5 +13,5 @@ void main() {
 #if GPU_SKINNING
     p += skin_offset(in_joints, in_weights);
 #endif
-    gl_Position = u_proj * (u_view * vec4(p, 1.0));
+    gl_Position = u_mvp * vec4(p, 1.0);
 }

@@ -9,8 +9,8 @@ in ivec4 in_joints;
 in vec4 in_weights;
 #endif
 
-uniform mat4 u_view;
-uniform mat4 u_proj;
+uniform mat4 u_mvp;   // proj * view
+uniform mat3 u_nview; // the view's rotation, for normals
 
 out vec3 v_normal;  // view space
 flat out int v_part;
@@ -26,11 +26,11 @@ void main() {
 #if GPU_SKINNING
     p += skin_offset(in_joints, in_weights);
 #endif
-    v_normal = mat3(u_view) * in_normal;
+    v_normal = u_nview * in_normal;
     v_part = in_part;
 #if HIGHLIGHT
     v_glow = in_weights.x * u_mask[in_joints.x] + in_weights.y * u_mask[in_joints.y]
            + in_weights.z * u_mask[in_joints.z] + in_weights.w * u_mask[in_joints.w];
 #endif
-    gl_Position = u_proj * (u_view * vec4(p, 1.0));
+    gl_Position = u_mvp * vec4(p, 1.0);
 }
