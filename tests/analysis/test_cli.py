@@ -113,3 +113,23 @@ def test_score_against_a_preset_and_a_pose_file(shipped_presets, astronaut_png, 
         == 2
     )
     assert "no character" in capsys.readouterr().err
+
+
+def test_analyze_with_a_classifier_prints_emotions(astronaut_png, tmp_path, capsys):
+    from analysis.onnx_models import FERPLUS_LABELS, sidecar_path
+    from tests.analysis.test_onnx_models import CLASS_B, CLASS_W, mean_linear_model
+
+    path = mean_linear_model(tmp_path / "fer.onnx", "x", [1, 1, 64, 64], "y", CLASS_W, CLASS_B)
+    sidecar_path(path).write_text(json.dumps({
+        "schema": "buildaface.onnx-model/1", "role": "classifier",
+        "input": {"layout": "NCHW", "colour": "grey", "size": [64, 64], "scale": 1 / 255},
+        "output": {"kind": "logits"}, "labels": list(FERPLUS_LABELS),
+    }))  # fmt: skip
+    assert main(["analyze", str(astronaut_png), "--model", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "emotions: " in text and "happiness" in text
+    assert main(["analyze", str(astronaut_png), "--model", str(path), "--json"]) == 0
+    emotions = json.loads(capsys.readouterr().out)["emotions"]
+    assert set(emotions) == set(FERPLUS_LABELS) and sum(emotions.values()) == pytest.approx(
+        1, abs=1e-3
+    )
