@@ -48,6 +48,13 @@ LID_WPOW = 3.0
 MOUTH_GAP = 0.0003  # half the opening between the closed lips
 
 
+CHOICES = {
+    "nose": ("button", "cat", "snub", "none"),
+    "ears": ("human", "cat", "creature", "none"),
+    "hair": ("none", "short", "bob"),
+}
+
+
 @dataclass(frozen=True)
 class FaceParams:
     # head shape (base ellipsoid radii) and modifiers
@@ -134,6 +141,15 @@ class FaceParams:
             elif isinstance(default, str):
                 v = str(v)
             values[k] = v
+        for k, allowed in CHOICES.items():
+            if k in values and values[k] not in allowed:
+                raise ValueError(f"generator parameter '{k}' must be one of {', '.join(allowed)}")
+        for k in ("eye_radius", "nose_size", "mouth_width", "brow_length", "ear_size"):
+            if k in values and not values[k] > 0:
+                raise ValueError(f"generator parameter '{k}' must be positive")
+        for k in ("skin_cols", "skin_rows", "hair_cols", "hair_rows"):
+            if k in values and not 12 <= values[k] <= 400:
+                raise ValueError(f"generator parameter '{k}' must be between 12 and 400")
         return cls(**values)
 
     def to_dict(self) -> dict:
@@ -749,11 +765,11 @@ class _Builder:
         for s in (-1, 1):
             if pr.ears == "human":
                 (side,), _ = self._side_hit(s, 0.0)
-                c = side + np.array([s * 0.02, -0.02, -0.05])
+                c = side + np.array([s * 0.05, -0.03, -0.04])
                 rot = _rot_y(s * np.radians(20)) @ _rot_z(s * np.radians(-8))
                 ear = geo.ellipsoid(
                     c,
-                    (0.05, pr.ear_size * 0.62, pr.ear_size * 0.42),
+                    (0.065, pr.ear_size * 0.62, pr.ear_size * 0.42),
                     12,
                     20,
                     rotation=rot,

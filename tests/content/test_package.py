@@ -87,6 +87,8 @@ def _copy_shipped(tmp_path, cid="boy"):
         (lambda d: d.pop("name"), "name"),
         (lambda d: d.update(schema="buildaface.character/9"), "schema"),
         (lambda d: d["generator"]["params"].update(eye_radiuss=0.2), "generator.params"),
+        (lambda d: d["generator"]["params"].update(hair="curly"), "generator.params"),
+        (lambda d: d["generator"]["params"].update(eye_radius=-1), "generator.params"),
         (lambda d: d["palette"].update(skin=[1, 2]), "palette.skin"),
         (lambda d: d["palette"].update(fur=[1, 1, 1]), "palette.fur"),
         (lambda d: d.update(regions=[{"name": "brow_X", "d": 0.1}]), "regions[0].name"),
