@@ -225,15 +225,13 @@ class MirrorScene(UIScene):
             self.skip_calibration,
             name="skip_calibration",
         )  # fmt: skip
-        pb = self.px(72)
-        self.photo_button = self.button(
-            pygame.Rect(self.preview_rect.right - pb - self.px(10),
-                        self.preview_rect.bottom - pb - self.px(10), pb, pb),
+        self.photo_button = self.button(  # no camera: the photo mode, where "next" sits
+            pygame.Rect(self.next_button.rect),
             "photo",
             self.play_with_photo,
             name="play_with_photo",
             fill=theme.PEACH_SOFT,
-        )  # fmt: skip
+        )
         self.meter.rect = pygame.Rect(self.meter_rect)
         self._static = None
         self._sync()
@@ -251,9 +249,10 @@ class MirrorScene(UIScene):
         for i, btn in enumerate(getattr(self, "target_buttons", [])):
             btn.toggled = i == self.index
         calibrating = self.stage == "calibrate"
-        self.photo_button.visible = self.stage in ("camera", "unavailable")
+        no_camera = self.stage in ("camera", "unavailable")
+        self.photo_button.visible = no_camera
         self.skip_button.visible = calibrating
-        self.next_button.visible = not calibrating and len(self.targets) > 1
+        self.next_button.visible = not (calibrating or no_camera) and len(self.targets) > 1
         self.next_button.toggled = self.celebrate > 0 or (
             self.attempt is not None and self.attempt.time_to_success is not None
         )
