@@ -11,7 +11,8 @@
 - ``render.frame_ms_100k_gpu_skinning`` / ``..._cpu_skinning``: the frame with each skinning
   path forced (the default, "auto", picks CPU skinning on llvmpipe; see docs/rendering.md);
   ``render.frame_full_ms_100k_*``: the same with incremental redraws off (every frame redrawn
-  whole: the cost when the camera moves).
+  whole: the cost when the camera moves), ``render.ratio_full_100k_*`` its ratio to a floor
+  measured interleaved with it.
 - ``render.frame_ms_100k_msaa4`` / ``render.floor_ms_100k_msaa4``: the same with 4x MSAA (the
   main figures use ``samples=0``, the interactive setting on llvmpipe).
 - ``render.triangles_*``: the actual triangle counts of the meshes measured.
@@ -183,9 +184,9 @@ def _details(ctx, character, camera) -> dict[str, float | str]:
         forced = Renderer(ctx, character, size=SIZE, samples=SAMPLES, skinning=mode)
         out[f"render.frame_ms_100k_{mode}_skinning"] = measure(forced, character, camera, floor)[0]
         forced.incremental = False
-        out[f"render.frame_full_ms_100k_{mode}_skinning"] = measure(
-            forced, character, camera, floor
-        )[0]
+        full, floor_ms = measure(forced, character, camera, floor)
+        out[f"render.frame_full_ms_100k_{mode}_skinning"] = full
+        out[f"render.ratio_full_100k_{mode}_skinning"] = round(full / floor_ms, 3)
         forced.release()
     floor.release()
     msaa = Renderer(ctx, character, size=SIZE, samples=4)
