@@ -240,14 +240,17 @@ def test_broken_meshes_are_refused_with_a_message(ctx, face):
         Renderer(ctx, dataclasses.replace(face, parts=parts), size=(32, 32))
 
 
-@pytest.mark.parametrize("samples", [0, 4])
-def test_incremental_frames_equal_full_redraws(ctx, face, samples):
+@pytest.mark.parametrize(
+    ("samples", "supersample", "bg"), [(0, 1, BG), (4, 1, BG), (4, 2, (0, 0, 0, 0))]
+)
+def test_incremental_frames_equal_full_redraws(ctx, face, samples, supersample, bg):
     """While a stroke is drawn only joints change: the renderer redraws just the rectangle
     they can touch, and every frame must still be exactly the full redraw."""
     from engine.render import Renderer
 
-    fast = Renderer(ctx, face, size=SIZE, samples=samples, incremental=True)
-    full = Renderer(ctx, face, size=SIZE, samples=samples, incremental=False)
+    kw = dict(size=SIZE, samples=samples, supersample=supersample)
+    fast = Renderer(ctx, face, incremental=True, **kw)
+    full = Renderer(ctx, face, incremental=False, **kw)
     try:
         cam = fast.front_camera()
         frames = [None]
@@ -256,8 +259,8 @@ def test_incremental_frames_equal_full_redraws(ctx, face, samples):
         frames += [None, posed_joints(face.rig, "jaw", 0.5)]
         redrawn = 0
         for joints in frames:
-            a = fast.render(joints, cam, background=BG)
-            b = full.render(joints, cam, background=BG)
+            a = fast.render(joints, cam, background=bg)
+            b = full.render(joints, cam, background=bg)
             assert np.array_equal(a, b)
             redrawn += fast._targets[("main",)].state is not None
         assert redrawn == len(frames)
