@@ -65,7 +65,24 @@ class BuildAFaceScene(UIScene):
         self.toasts: list[list] = []  # [icon, x, y, time left]
         self._face_tick = 0
         self._stroke_dirty = False
+        saved = app.state.get("face")
+        if saved:  # back from the mode select: the face and timeline are still there
+            from engine.history import History
+            from game.scenes.face_editor import fit_pose
+
+            history = saved["history"]
+            fitted = fit_pose(self.character.rig, history.pose)
+            self.editor.history = history if fitted.same(history.pose) else History(fitted)
+            self.keys.extend(saved["keys"])
+            self.loop = saved["loop"]
+            if saved.get("character") != self.character.id:
+                for k in self.keys:
+                    k.pose = fit_pose(self.character.rig, k.pose)
+                    k.thumb = None
         super().__init__(app)
+        for k in self.keys:
+            if k.thumb is None:
+                k.thumb = self._thumbnail(k.pose)
 
     # --- layout ----------------------------------------------------------------------------
     def build(self) -> None:
@@ -305,6 +322,13 @@ class BuildAFaceScene(UIScene):
 
     # --- tools -------------------------------------------------------------------------------
     def back(self) -> None:
+        # the face and its timeline wait for the child's return (cleared by the kiosk's idle)
+        self.app.state["face"] = {
+            "history": self.editor.history,
+            "keys": list(self.keys),
+            "loop": self.loop,
+            "character": self.character.id,
+        }
         self.app.pop()
 
     def toggle_sound(self) -> None:

@@ -46,11 +46,11 @@ class TimelineStrip(Widget):
     # --- geometry ------------------------------------------------------------------------------
     @property
     def scrub_rect(self) -> pygame.Rect:
-        return pygame.Rect(self.rect.x + 8, self.rect.y + 4, self.rect.w - 16, 30)
+        return pygame.Rect(self.rect.x + 8, self.rect.y + 4, self.rect.w - 16, 40)
 
     @property
     def keys_rect(self) -> pygame.Rect:
-        return pygame.Rect(self.rect.x, self.rect.y + 38, self.rect.w, self.rect.h - 42)
+        return pygame.Rect(self.rect.x, self.rect.y + 46, self.rect.w, self.rect.h - 50)
 
     def tile_size(self, n: int | None = None) -> int:
         n = len(self.keys) if n is None else n
@@ -86,7 +86,8 @@ class TimelineStrip(Widget):
 
     def pointer(self, ev: Pointer) -> bool:
         if ev.kind == DOWN:
-            if self.scrub_rect.inflate(0, 16).collidepoint(ev.x, ev.y) and len(self.keys) >= 2:
+            # the scrub bar's touch band is 64 px tall (it reaches a little above the strip)
+            if self.scrub_rect.inflate(0, 24).collidepoint(ev.x, ev.y) and len(self.keys) >= 2:
                 self._press[ev.id] = {"mode": "scrub"}
                 self._scrub(ev.x)
                 return True

@@ -279,3 +279,21 @@ def test_mode_select_lists_only_modes_that_exist(make_app):
     scene = app.push(ModeSelectScene(app))
     names = [getattr(w, "name", "") for w in scene.ui.widgets]
     assert "mode_build" not in names and "back" in names
+
+
+def test_back_and_in_again_keeps_the_face_and_timeline(face):
+    from game.scenes.build_a_face import BuildAFaceScene
+
+    app, scene = face
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    tap_button(app, scene, "save_pose")
+    pose = scene.editor.pose
+    tap_button(app, scene, "back")
+    assert app.top is not scene
+    again = app.push(BuildAFaceScene(app))
+    assert again.editor.pose is pose and len(again.keys) == 1
+    tap_button(app, again, "undo")  # the history came along
+    assert not again.editor.pose.curves
+    app.go_attract()  # the kiosk's idle reset forgets it
+    fresh = BuildAFaceScene(app)
+    assert not fresh.editor.pose.curves and not fresh.keys
