@@ -682,7 +682,7 @@ class _Builder:
         s_face = srow_v[faces].mean(axis=1)
         phi_face = np.abs(phi_v[faces]).max(axis=1)
         # the lash band along the visible rim only (not the shell's buried side edges)
-        fparts = np.where((s_face < 0.045) & (phi_face < np.radians(80)), P["lash"], P["skin"])
+        fparts = np.where((s_face < 0.045) & (phi_face < np.radians(68)), P["lash"], P["skin"])
         piece = geo.Piece(f"lid_{s}", verts, faces, fparts, {"lid_s": srow_v, "lid_phi": phi_v})
         self.pieces.append(piece)
         # the rim's middle vertex (outer surface) is eye_top
