@@ -25,7 +25,7 @@ def load_characters(app) -> dict:
             log.warning("no characters available: %s", exc)
             ids = []
         for cid in ids:
-            if cid in cache:
+            if cid in cache or cid in cache.get("_failed", ()):
                 continue
             try:
                 cache[cid] = app.provider.load(cid)
@@ -33,6 +33,32 @@ def load_characters(app) -> dict:
                 log.warning("character %s skipped: %s", cid, exc)
         cache["_listed"] = True
     return {k: v for k, v in cache.items() if not k.startswith("_")}
+
+
+def preload_step(app) -> bool:
+    """Load the next character not loaded yet (one per call, so the start screen keeps
+    breathing while they load); True when all are loaded."""
+    cache = app.state.setdefault("characters", {})
+    if cache.get("_listed"):
+        return True
+    ids = cache.get("_ids")
+    if ids is None:
+        try:
+            ids = cache["_ids"] = list(app.provider.list())
+        except Exception as exc:
+            log.warning("no characters available: %s", exc)
+            ids = cache["_ids"] = []
+        return False
+    todo = [cid for cid in ids if cid not in cache and cid not in cache.get("_failed", ())]
+    if not todo:
+        load_characters(app)
+        return True
+    try:
+        cache[todo[0]] = app.provider.load(todo[0])
+    except Exception as exc:
+        log.warning("character %s skipped: %s", todo[0], exc)
+        cache.setdefault("_failed", set()).add(todo[0])
+    return False
 
 
 def thumbnails(app, size: int) -> dict[str, pygame.Surface]:

@@ -120,6 +120,10 @@ class StartScene(UIScene):
 
     def update(self, dt) -> None:
         self.t += dt
+        if self.t > 0.2 and not getattr(self, "_preloaded", False):
+            from game.scenes.character_select import preload_step
+
+            self._preloaded = preload_step(self.app)  # one character per update
 
     def draw(self, surface) -> None:
         self.draw_background(surface)

@@ -203,3 +203,14 @@ def test_the_corner_press_never_taps_the_button_beneath(make_app):
     release()
     tap(app, *app.top.find_button("close").rect.center)
     assert app.top is scene  # still in the game: the long press was not a "back"
+
+
+def test_start_screen_preloads_the_characters_one_per_update(app):
+    scene = app.push(StartScene(app))
+    for _ in range(20):
+        app.step(DT)
+    cache = app.state["characters"]
+    assert {"testface", "twin"} <= set(cache) and cache.get("_listed")
+    loads = app.provider.loads
+    tap(app, *scene.play.rect.center)  # the character select opens without loading again
+    assert app.top.name == "character_select" and app.provider.loads == loads == 2
