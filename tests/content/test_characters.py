@@ -30,6 +30,9 @@ def test_identical_layout_and_complete_data(characters):
         for part in ("skin", "lips", "eye_white", "iris", "pupil", "brow", "mouth_interior"):
             assert part in c.palette, (cid, part)
             assert (c.parts == PARTS.index(part)).any(), (cid, part)
+        for pid in np.unique(c.parts):
+            rgb = c.palette[PARTS[pid]]  # every part in use has its colour
+            assert len(rgb) == 3 and all(0 <= x <= 1 for x in rgb)
         assert c.semantic.names == SEMANTIC_POINTS
         assert 8000 <= len(c.mesh.faces) <= 30000, (cid, len(c.mesh.faces))
         for r in c.rig.regions:
