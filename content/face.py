@@ -168,7 +168,7 @@ def _gauss(b: np.ndarray, centre, sigma) -> np.ndarray:
 class Head:
     """p(u, v): u longitude (0 = front, +x to the character's left), v colatitude (0 = top)."""
 
-    def __init__(self, pr: FaceParams, eye_domes=None):
+    def __init__(self, pr: FaceParams):
         self.pr = pr
         self.rx, self.ry, self.rz = pr.head_radii
 
@@ -288,7 +288,6 @@ class _Builder:
         pr, head = self.pr, self.head
         nu, nv = pr.skin_cols, pr.skin_rows
         u = _density_grid(nu, -np.pi, np.pi, 0.0, 0.75, 3.0, endpoint=False)
-        u = u - u[::-1][:-1].mean() * 0  # symmetric already
         v = _density_grid(nv + 2, 0.0, np.pi, 0.58 * np.pi, 0.45, 2.2, endpoint=True)[1:-1]
         # the mouth row and the corner columns exactly on the grid
         v_m = _bisect(lambda t: head.point(0.0, t)[1], 0.5 * np.pi, 0.98 * np.pi, pr.mouth_y)
@@ -340,7 +339,7 @@ class _Builder:
         verts = np.vstack([verts, verts[row0 + inner_cols]])
         remap = {int(row0 + c): int(dup_ids[i]) for i, c in enumerate(inner_cols)}
         # faces of the band below the mouth row: rows k_m and k_m + 1
-        band = np.zeros(len(faces), bool)
+
         in_row = (faces >= row0) & (faces < row0 + nu)
         in_next = (faces >= row0 + nu) & (faces < row0 + 2 * nu)
         band = in_row.any(axis=1) & in_next.any(axis=1)

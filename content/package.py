@@ -15,6 +15,7 @@ A package is a folder with a ``character.json``. Two kinds (docs/characters.md):
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import io
 import json
@@ -265,7 +266,7 @@ def _generated(data: dict, folder: Path, path: Path) -> Character:
     if data["layout"] != L.LAYOUT_ID:
         raise FileFormatError(path, "layout", f'"{L.LAYOUT_ID}" for generated characters')
     key = cache_key("face", params.to_dict())
-    names = tuple(f.name for f in __import__("dataclasses").fields(FaceModel))
+    names = tuple(f.name for f in dataclasses.fields(FaceModel))
     arrays = _cache_load(key, names)
     if arrays is None or not _model_ok(arrays):
         model = generate(params)
