@@ -41,6 +41,16 @@ void main() {
     float e = max(
         edge_to(m, sample_at(clamp(p - dx, ivec2(0), top)), sample_at(clamp(p + dx, ivec2(0), top))),
         edge_to(m, sample_at(clamp(p - dy, ivec2(0), top)), sample_at(clamp(p + dy, ivec2(0), top))));
+    // the outer contour is drawn thicker than the inner lines (a cartoon convention): a pixel
+    // of the character with background two taps away is ink too
+    if (m.y > 0.5) {
+        ivec2 fx = 2 * dx, fy = 2 * dy;
+        float bg = min(min(texelFetch(u_color, clamp(p - fx, ivec2(0), top), 0).a,
+                           texelFetch(u_color, clamp(p + fx, ivec2(0), top), 0).a),
+                       min(texelFetch(u_color, clamp(p - fy, ivec2(0), top), 0).a,
+                           texelFetch(u_color, clamp(p + fy, ivec2(0), top), 0).a));
+        e = max(e, bg < 0.5 / 255.0 ? 1.0 : 0.0);
+    }
     // coverage: the background code is 0; MSAA edges (fractional codes) are under a line
     float a = m.y < 0.5 ? u_bg_alpha : 1.0;
     vec3 ink = mix(u_ink, c.rgb * 0.3, 0.3);
