@@ -923,16 +923,17 @@ class _Builder:
         rings = self.pouch_rings
         side = self.pouch_side
         if pr.teeth:
-            # a curved band just behind the upper lip, its bottom at the lip line
+            # a curved band just behind the upper lip, its bottom edge at the lip line: hidden
+            # while the lips are closed, in view as soon as the lower lip drops
             up = side > 0
-            r1 = rings[2][up]
+            r1 = rings[0][up]
             order = np.argsort(r1[:, 0])
             r1 = r1[order]
-            x = np.linspace(r1[0, 0] * 0.8, r1[-1, 0] * 0.8, 24)
-            z = np.interp(x, r1[:, 0], r1[:, 2]) - 0.025
-            y = np.interp(x, r1[:, 0], r1[:, 1]) + 0.0
-            path = np.column_stack([x, y + 0.02, z])
-            h = 0.045 * np.sqrt(1 - (np.linspace(-1, 1, 24) ** 2) * 0.7)
+            x = np.linspace(r1[0, 0] * 0.78, r1[-1, 0] * 0.78, 24)
+            z = np.interp(x, r1[:, 0], r1[:, 2]) - 0.045
+            y = np.interp(x, r1[:, 0], r1[:, 1])
+            h = 0.03 * np.sqrt(1 - (np.linspace(-1, 1, 24) ** 2) * 0.7)
+            path = np.column_stack([x, y + h - 0.004, z])
             teeth = geo.tube(path, 0.016, h, (0, 1, 0), 8, P["teeth"], "teeth")
             teeth.vertices = self._inside_skin(teeth.vertices, margin=0.03, rigid=True)
             teeth.attrs["static"] = np.ones(len(teeth.vertices))
@@ -940,10 +941,10 @@ class _Builder:
             if pr.fangs:
                 for sx in (-1, 1):
                     px = sx * r1[-1, 0] * 0.45
-                    py = np.interp(px, r1[:, 0], r1[:, 1]) - 0.01
-                    pz = np.interp(px, r1[:, 0], r1[:, 2]) - 0.01
+                    py = np.interp(px, r1[:, 0], r1[:, 1])
+                    pz = np.interp(px, r1[:, 0], r1[:, 2]) - 0.05
                     t = np.linspace(0, 1, 6)
-                    path = np.column_stack([np.full(6, px), py - 0.06 * t + 0.03, np.full(6, pz)])
+                    path = np.column_stack([np.full(6, px), py + 0.02 - 0.05 * t, np.full(6, pz)])
                     fang = geo.tube(
                         path,
                         0.018 * (1 - t) + 0.002,
@@ -953,12 +954,13 @@ class _Builder:
                         P["teeth"],
                         "fang",
                     )
+                    fang.vertices = self._inside_skin(fang.vertices, margin=0.03, rigid=True)
                     fang.attrs["static"] = np.ones(len(fang.vertices))
                     self.pieces.append(fang)
         # tongue: resting on the floor of the pouch
         lo = rings[4][side < 0]
-        cz = lo[:, 2].mean() + 0.0
-        cy = lo[:, 1].min() + 0.05
+        cz = lo[:, 2].mean() + 0.03
+        cy = rings[0][:, 1].mean() - 0.075
         width = (lo[:, 0].max() - lo[:, 0].min()) * 0.42
         tongue = geo.ellipsoid(
             (0, cy, cz),
@@ -1223,7 +1225,7 @@ def generate(pr: FaceParams) -> FaceModel:
             g = np.exp(-((pc.attrs["brow_t"][:, None] - tj[None]) ** 2) / (2 * 0.42**2))
             dense[np.ix_(rows, ids)] = g / g.sum(axis=1, keepdims=True)
         elif pc.name == "tongue":
-            dense[rows] = dense[srows[lip_bottom_row]] * 0.6
+            dense[rows] = dense[srows[lip_bottom_row]] * 0.75
         elif pc.name == "whisker":
             near = np.argmin(np.linalg.norm(sv[grid] - pc.attrs["root"][0], axis=1))
             dense[rows] = w_skin[np.nonzero(grid)[0][near]]
