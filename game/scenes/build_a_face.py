@@ -864,6 +864,7 @@ class BuildAFaceScene(UIScene):
             live_px=live_px,
             dragging=dragging,
             eraser=self.eraser,
+            show_points=self.anim_pose is None,  # the animation shows its curves, no handles
         )
         if self.strip.selected is not None and self.key_buttons[0].visible:
             theme.rounded(surface, self.popover_rect, theme.PANEL, 20, border=2, shadow=True)

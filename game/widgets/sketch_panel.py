@@ -134,6 +134,7 @@ class SketchPanel:
         live_px=None,
         dragging=None,
         eraser=False,
+        show_points=True,
     ) -> None:
         r = self.rect
         surface.blit(self.base(rig, hot), r.topleft)
@@ -158,6 +159,7 @@ class SketchPanel:
                 region.name == selected,
                 dashed=curve.kind != "canvas",
                 eraser=eraser,
+                faint=not show_points,
                 drag_index=dragging[1] if dragging and dragging[0] == region.name else None,
             )
         if live_px is not None and len(live_px) >= 2:
