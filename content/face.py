@@ -45,7 +45,7 @@ P = PART_ID
 LID_PHI = 58.0  # yaw of the outer/inner lid joints on the rim (degrees, eye frame)
 LID_GROW, LID_POW, LID_SPAN, LID_FORWARD = 0.45, 0.5, 88.0, 0.35
 LID_WPOW = 3.0
-MOUTH_GAP = 0.0003  # half the opening between the closed lips
+MOUTH_GAP = 0.00002  # half the opening between the closed lips
 
 
 CHOICES = {
