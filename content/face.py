@@ -419,11 +419,11 @@ class _Builder:
 
         def lips(p):
             x, y, z = p[:, 0], p[:, 1], p[:, 2]
-            xx = np.clip(np.abs(x) / (hw * 1.07), 0, 1.5)
+            xx = np.clip(np.abs(x) / (hw * 1.04), 0, 1.5)
             line = self._lip_line(x)
             bow = 1 - 0.35 * np.exp(-((x / (0.06 + 0.1 * hw)) ** 2))  # cupid's bow
-            up_t = pr.lip_upper * np.sqrt(np.clip(1 - xx**2, 0, 1)) ** 0.8 * bow + 0.004
-            lo_t = pr.lip_lower * np.sqrt(np.clip(1 - xx**2, 0, 1)) ** 0.9 + 0.004
+            up_t = pr.lip_upper * np.clip(1 - xx**2, 0, 1) ** 0.55 * bow + 0.005
+            lo_t = pr.lip_lower * np.clip(1 - xx**2, 0, 1) ** 0.6 + 0.005
             t = np.where(y >= line, (y - line) / up_t, (line - y) / lo_t)
             f = t - 1.0
             f = np.where(xx >= 1, np.maximum(f, xx - 1 + 0.01), f)
