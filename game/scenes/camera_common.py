@@ -13,10 +13,12 @@ clock on the worker thread (the analyzer's smoothing needs capture times, not ga
 
 from __future__ import annotations
 
+import atexit
 import logging
 import os
 import threading
 import time
+import weakref
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -202,6 +204,23 @@ def make_analyzer(mirrored: bool = True):
     return Analyzer(tracker=shared_tracker(), mirrored=mirrored)
 
 
+_LIVE: weakref.WeakSet = weakref.WeakSet()  # running workers, stopped at exit
+
+
+@atexit.register
+def _close_live_workers() -> None:
+    """Stop analysis threads before the interpreter finalizes (a thread left inside dlib or
+    OpenCV at exit can abort the process)."""
+    for worker in list(_LIVE):
+        worker.close()
+
+
+def camera_threaded(app) -> bool:
+    """Whether camera modes analyse on a thread (``app.state["camera_threaded"] = False`` in
+    tests: frames are then pumped with the game time)."""
+    return bool(app.state.get("camera_threaded", True))
+
+
 class AnalysisWorker:
     """Reads ``source`` and runs the analyzer on each new frame, on its own thread.
 
@@ -240,6 +259,7 @@ class AnalysisWorker:
         self._thread = None
         if threaded:
             self._thread = threading.Thread(target=self._run, name="analysis", daemon=True)
+            _LIVE.add(self)
             self._thread.start()
 
     @property
@@ -317,8 +337,20 @@ class AnalysisWorker:
             else:
                 fn(self.analyzer)
 
+    def call(self, fn: Callable, *args):
+        """``fn(*args)`` while no frame is being analysed (work that shares the tracker, such
+        as analysing a photo, from any thread); returns its result."""
+        with self._control:
+            return fn(*args)
+
+    @property
+    def neutral(self):
+        """The analyzer's neutral (calibrated or the prior), None before it exists."""
+        return None if self.analyzer is None else self.analyzer.neutral
+
     def close(self) -> None:
         self._stop.set()
+        _LIVE.discard(self)
         if self._thread is not None:
             self._thread.join(timeout=5.0)
         try:
@@ -599,13 +631,13 @@ def mode_allowed(app, mode: str) -> bool:
 def _mimic(app):
     from game.scenes.mimic import PhotoCaptureScene
 
-    return PhotoCaptureScene(app)
+    return PhotoCaptureScene(app, threaded=camera_threaded(app))
 
 
 def _mirror(app):
     from game.scenes.mirror import MirrorScene
 
-    return MirrorScene(app)
+    return MirrorScene(app, threaded=camera_threaded(app))
 
 
 def register_modes() -> None:

@@ -30,13 +30,17 @@ from game.scenes.base import UIScene
 from game.scenes.build_a_face import BuildAFaceScene
 from game.scenes.camera_common import (
     PRESET_EMOTION,
+    AnalysisWorker,
     AttemptLog,
     Countdown,
     Job,
     camera_message,
+    camera_threaded,
     draw_card,
     draw_wrapped,
+    face_message,
     frame_surface,
+    make_analyzer,
     match_threshold,
     open_camera,
     shared_tracker,
@@ -54,6 +58,7 @@ ENV_PHOTOS = "BUILDAFACE_PHOTOS_DIR"
 SAMPLE = "sample:astronaut"
 PHOTO_LIMIT = 48  # the newest this many photos are offered
 BACKGROUND_FADE = 0.28  # the photo is blended this much towards the panel colour
+CALIBRATION_FRAMES = 30  # "make a calm face" before the photo (about a second)
 
 
 # --- photos -----------------------------------------------------------------------------------
@@ -79,11 +84,12 @@ class Photo:
         return self.result.relative if self.has_face else None
 
 
-def analyze_photo(image: np.ndarray, mirrored: bool, source: str) -> Photo:
-    """Find the face in ``image`` (BGR) and its features (the prior neutral: a lone photo)."""
+def analyze_photo(image: np.ndarray, mirrored: bool, source: str, neutral=None) -> Photo:
+    """Find the face in ``image`` (BGR) and its features, relative to ``neutral`` (the child's
+    calibrated calm face) or, for a lone photo, the prior neutral."""
     from analysis.pipeline import analyze_image
 
-    result = analyze_image(image, tracker=shared_tracker(), mirrored=mirrored)
+    result = analyze_image(image, tracker=shared_tracker(), neutral=neutral, mirrored=mirrored)
     return Photo(image, mirrored, source, result if result.face is not None else None)
 
 
@@ -269,12 +275,22 @@ class PhotoCaptureScene(UIScene):
 
     name = "mimic_photo"
 
-    def __init__(self, app, on_photo=None, *, threaded: bool = True, source=None) -> None:
+    def __init__(
+        self, app, on_photo=None, *, threaded: bool = True, source=None, calibrate: bool = True
+    ) -> None:
         self.on_photo = on_photo
         self.threaded = threaded
-        self.source = source if source is not None else open_camera(app)
+        self.worker = AnalysisWorker(
+            source if source is not None else open_camera(app),
+            lambda: make_analyzer(mirrored=True),
+            threaded=threaded,
+        )
+        if calibrate:
+            self.worker.control(lambda a: a.start_calibration(CALIBRATION_FRAMES))
+        self.calibrated = not calibrate
         self.countdown = Countdown()
         self.frame: np.ndarray | None = None
+        self.result = None
         self.snap: np.ndarray | None = None
         self.job: Job | None = None
         self.problem = ""
@@ -285,8 +301,16 @@ class PhotoCaptureScene(UIScene):
         super().__init__(app)
 
     @property
+    def source(self):
+        return self.worker.source
+
+    @property
     def camera_ok(self) -> bool:
         return source_ok(self.source)
+
+    @property
+    def face_ok(self) -> bool:
+        return self.result is not None and self.result.gate.value == "ok"
 
     @property
     def stage(self) -> str:
@@ -298,7 +322,9 @@ class PhotoCaptureScene(UIScene):
             return "countdown"
         if not self.camera_ok:
             return "no_camera"
-        return "live" if self.frame is not None else "starting"
+        if self.frame is None:
+            return "starting"
+        return "live" if self.calibrated else "calibrate"
 
     def build(self) -> None:
         self.ui.widgets.clear()
@@ -329,13 +355,18 @@ class PhotoCaptureScene(UIScene):
             pygame.Rect(cx + m, y, big, big), "check", self.use_snap, name="use_photo",
             fill=theme.GREEN_SOFT, radius=big // 2, sound="save",
         )  # fmt: skip
+        self.skip_button = self.button(
+            pygame.Rect(cx - big // 2, y, big, big), "next", self.skip_calibration,
+            name="skip_calibration", radius=big // 2,
+        )  # fmt: skip
         self._sync()
 
     def _sync(self) -> None:
         stage = self.stage
         review = stage in ("review", "working")
-        self.shoot_button.visible = not review
-        self.pick_button.visible = not review
+        self.skip_button.visible = stage == "calibrate"
+        self.shoot_button.visible = not review and stage != "calibrate"
+        self.pick_button.visible = not review and stage != "calibrate"
         self.again_button.visible = review
         self.use_button.visible = review
         self.shoot_button.enabled = stage == "live"
@@ -351,6 +382,15 @@ class PhotoCaptureScene(UIScene):
             self.app.event_log.record("photo_countdown", mode="mimic")
             self._sync()
 
+    def skip_calibration(self) -> None:
+        def stop(a):
+            a._calibration = None  # the prior neutral stays
+
+        self.worker.control(stop)
+        self.calibrated = True
+        self.app.event_log.record("calibration_skipped", mode="mimic")
+        self._sync()
+
     def again(self) -> None:
         self.snap = None
         self.problem = ""
@@ -359,7 +399,9 @@ class PhotoCaptureScene(UIScene):
     def use_snap(self) -> None:
         if self.snap is None or self.job is not None:
             return
-        self.job = Job(analyze_photo, self.snap, True, "camera", threaded=self.threaded)
+        neutral = self.worker.neutral if self.calibrated else None
+        self.job = Job(self.worker.call, analyze_photo, self.snap, True, "camera", neutral,
+                       threaded=self.threaded)  # fmt: skip
 
     def open_picker(self) -> None:
         self.countdown.cancel()
@@ -368,7 +410,7 @@ class PhotoCaptureScene(UIScene):
     def use_file(self, path) -> None:
         """A photo file (or the sample) was chosen in the picker."""
         self.snap = None
-        self.job = Job(load_photo, path, threaded=self.threaded)
+        self.job = Job(self.worker.call, load_photo, path, threaded=self.threaded)
         self._sync()
 
     def deliver(self, photo: Photo) -> None:
@@ -398,7 +440,7 @@ class PhotoCaptureScene(UIScene):
     def close(self) -> None:
         if not self._closed:
             self._closed = True
-            self.source.close()
+            self.worker.close()
 
     def update(self, dt: float) -> None:
         super().update(dt)
@@ -407,9 +449,20 @@ class PhotoCaptureScene(UIScene):
             self._camera_state = state
             self.app.event_log.record("camera_state", mode="mimic", state=state.value)
         if not self._closed:
-            frame = self.source.read()
+            if not self.worker.threaded:
+                self.worker.pump(self.app.time)
+            _seq, frame, result = self.worker.latest()
             if frame is not None:
-                self.frame = frame
+                self.frame, self.result = frame, result
+            if (
+                not self.calibrated
+                and result is not None
+                and result.calibration is None
+                and result.gate.value == "ok"
+            ):
+                self.calibrated = True
+                self.app.event_log.record("calibrated", mode="mimic", frames=CALIBRATION_FRAMES)
+                self.app.sounds.play("soft")
         if not self.camera_ok and self.countdown.running:
             self.countdown.cancel()
         if self.countdown.update(dt) and self.frame is not None:
@@ -442,13 +495,30 @@ class PhotoCaptureScene(UIScene):
                 self._surf = frame_surface(shown, pr.size, mirrored=True)
                 self._surf_id = shown
             surface.blit(self._surf, pr)
+            if stage in ("live", "calibrate") and self.result is not None and not self.face_ok:
+                veil = pygame.Surface(pr.size, pygame.SRCALPHA)
+                veil.fill((251, 249, 243, 150))
+                surface.blit(veil, pr)
+                img = icon("person", self.px(96), theme.ACCENT)
+                surface.blit(img, img.get_rect(center=(pr.centerx, pr.centery - self.px(30))))
+                draw_wrapped(surface, face_message(self.result.gate), pr.inflate(-40, 0),
+                             pr.centery + self.px(60), self.s, 34)  # fmt: skip
+            if stage == "calibrate" and self.result is not None:
+                prog = self.result.calibration or 0.0
+                bar = pygame.Rect(pr.x + self.px(40), pr.bottom - self.px(30),
+                                  pr.w - self.px(80), self.px(12))  # fmt: skip
+                theme.rounded(surface, bar, (222, 232, 230), self.px(6))
+                if prog > 0:
+                    theme.rounded(surface, pygame.Rect(bar.x, bar.y, int(bar.w * prog), bar.h),
+                                  theme.ACCENT, self.px(6))  # fmt: skip
         title = {
             "live": _("Make a face, then press the camera!"),
             "countdown": _("Hold your face..."),
             "review": _("Do you like this photo?"),
             "working": _("Looking at your photo..."),
             "no_camera": _("Choose a photo"),
-            "starting": _("Make a face, then press the camera!"),
+            "starting": _("Starting the camera..."),
+            "calibrate": _("First, make a calm face"),
         }[stage]
         if self.problem and stage == "review":
             title = self.problem
@@ -663,7 +733,9 @@ class MimicScene(BuildAFaceScene):
 
     def new_photo(self) -> None:
         self.stop()
-        self.app.push(PhotoCaptureScene(self.app, on_photo=self.set_photo))
+        self.app.push(
+            PhotoCaptureScene(self.app, on_photo=self.set_photo, threaded=camera_threaded(self.app))
+        )
 
     def _end_attempt(self) -> None:
         if self.attempt is not None and not self.attempt.ended:

@@ -129,6 +129,7 @@ def no_camera():
 def mapp(make_app):
     app = make_app(provider=MeasuredProvider())
     app.state["camera_factory"] = lambda: StillSource(astronaut_bgr(), repeat=True)
+    app.state["camera_threaded"] = False
     return app
 
 
@@ -147,8 +148,10 @@ def take_photo(app):
     tap_button(app, sel, "mode_mimic")
     cap = app.top
     assert isinstance(cap, PhotoCaptureScene)
-    cap.threaded = False
+    assert not cap.worker.threaded  # frames pumped with the game time (camera_threaded)
     steps(app, 0.1)
+    assert cap.stage == "calibrate"  # "First, make a calm face"
+    tap_button(app, cap, "skip_calibration")  # the astronaut has no calm face to give
     assert cap.stage == "live"
     tap_button(app, cap, "take_photo")
     assert cap.stage == "countdown" and cap.countdown.number == 3
@@ -292,7 +295,7 @@ def test_camera_unplugged_mid_countdown_and_back(make_app):
 
     app = make_app(provider=MeasuredProvider())
     src = FlakySource(astronaut_bgr())
-    cap = app.push(PhotoCaptureScene(app, threaded=False, source=src))
+    cap = app.push(PhotoCaptureScene(app, threaded=False, source=src, calibrate=False))
     steps(app, 0.1)
     tap_button(app, cap, "take_photo")
     steps(app, 1.0)
@@ -317,7 +320,10 @@ def test_photo_without_a_face_is_kind(make_app, tmp_path):
 
     app = make_app(provider=MeasuredProvider())
     wall = np.full((480, 640, 3), 200, np.uint8)
-    cap = app.push(PhotoCaptureScene(app, threaded=False, source=StillSource(wall, repeat=True)))
+    wall_camera = StillSource(wall, repeat=True)
+    cap = app.push(PhotoCaptureScene(app, threaded=False, source=wall_camera, calibrate=False))
+    steps(app, 0.1)
+    assert cap.result.gate.value == "no face" and cap.stage == "live"  # the prompt is drawn
     steps(app, 0.1)
     tap_button(app, cap, "take_photo")
     steps(app, 3.2)
@@ -393,8 +399,9 @@ def test_screenshots(mapp, tmp_path):
     mapp.screenshot(out / "mimic_sketch.png")
     scene.new_photo()
     cap = mapp.top
-    cap.threaded = False
+    assert not cap.worker.threaded
     steps(mapp, 0.1)
+    tap_button(mapp, cap, "skip_calibration")
     tap_button(mapp, cap, "take_photo")
     steps(mapp, 1.2)
     mapp.screenshot(out / "mimic_countdown.png")
@@ -410,6 +417,33 @@ def test_screenshots(mapp, tmp_path):
     if dest:
         for p in out.iterdir():
             shutil.copy(p, dest)
+
+
+def test_a_calm_face_first_calibrates_the_photo(mapp):
+    """With the calibration the photo is measured against the child's own calm face: here the
+    calm face is the very smile that is then photographed, so the photo reads as neutral and
+    the unposed avatar matches it (without calibration it does not: see the tests above)."""
+    from game.scenes.mimic import MimicScene, PhotoCaptureScene
+
+    cap = mapp.push(PhotoCaptureScene(mapp, threaded=False))
+    steps(mapp, 0.3)
+    assert cap.stage == "calibrate" and 0 < cap.result.calibration < 1
+    assert not cap.shoot_button.visible  # the photo comes after the calm face
+    steps(mapp, 1.0)
+    assert cap.stage == "live" and mapp.event_log.count("calibrated") == 1
+    tap_button(mapp, cap, "take_photo")
+    steps(mapp, 3.2)
+    tap_button(mapp, cap, "use_photo")
+    steps(mapp, 0.05)
+    scene = mapp.top
+    assert isinstance(scene, MimicScene)
+    from analysis.features import FEATURE_INDEX as F
+
+    rel = scene.photo.relative
+    smile = [rel[F["lip_corner_lift_R"]], rel[F["lip_corner_lift_L"]]]
+    assert max(abs(v) for v in smile) < 0.1  # 1.3 ranges against the prior neutral
+    assert rel[F["mouth_open"]] < 0.4  # a neutral keeps a closed mouth: parted lips stay
+    assert scene.score.overall > 80, scene.score.overall
 
 
 def test_meter_eases_and_lights_stars_as_the_bar_reaches_them(app):
