@@ -13,7 +13,8 @@ MAX_INFLUENCES = 4
 @dataclass(frozen=True, eq=False)
 class SkinWeights:
     """Sparse skin weights: ``indices`` (V, 4) int32 joint indices and ``weights`` (V, 4)
-    float32, rows summing to 1 or 0 (an unweighted vertex never moves)."""
+    float32, each row summing to at most 1 (the rest of a vertex stays with the unmoving head;
+    an unweighted vertex never moves)."""
 
     indices: np.ndarray
     weights: np.ndarray

@@ -110,8 +110,11 @@ def neutral_points(rig: Rig, region: str, kind: str = "canvas", pose: Pose | Non
         step = np.zeros(pts.shape[1])
         step[0] = 0.1
         pts = np.array([pts[0] - step, pts[0], pts[0] + step])
-    elif t == 2:
-        pts = np.array([pts[0], pts[1], 2 * pts[1] - pts[0]])
+    elif t == 2:  # the joints take the first and middle edit points; the third continues
+        ahead = 2 * pts[1] - pts[0]  # the line, kept inside the canvas so it can be grabbed
+        if kind == "canvas":
+            ahead = np.clip(ahead, 0.0, 1.0)
+        pts = np.array([pts[0], pts[1], ahead])
     assert len(pts) == edit_point_count(t)
     return pts
 
