@@ -65,7 +65,7 @@ def save(cat: Catalog, lang: str) -> None:
     path = po_path(lang)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
-    write_po(buf, cat, width=100, omit_header=False, sort_output=True, ignore_obsolete=True)
+    write_po(buf, cat, width=100, omit_header=False, sort_output=True, ignore_obsolete=False)
     path.write_bytes(buf.getvalue())
 
 
@@ -93,7 +93,9 @@ def update() -> dict[str, int]:
         for msg in template:
             if not msg.id:
                 continue
-            prev = old.get(msg.id, msg.context)
+            prev = old.get(msg.id, msg.context) or old.obsolete.get(
+                msg.id if isinstance(msg.id, str) else msg.id[0]
+            )
             if lang == "en":
                 string = msg.id
             elif prev is not None and prev.string and not prev.fuzzy:
@@ -105,6 +107,11 @@ def update() -> dict[str, int]:
             new.add(
                 msg.id, string, msg.locations, auto_comments=msg.auto_comments, context=msg.context
             )
+        if lang != "en":
+            for msg in list(old) + list(old.obsolete.values()):
+                if msg.id and msg.string and new.get(msg.id, msg.context) is None:
+                    key = msg.id if isinstance(msg.id, str) else msg.id[0]
+                    new.obsolete[key] = msg
         save(new, lang)
         untranslated[lang] = missing
     return untranslated
