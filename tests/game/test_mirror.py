@@ -248,3 +248,84 @@ def test_every_hint_has_a_translatable_sentence():
         assert hint_text(hint) == hint.text, hint
         seen.add(hint.text)
     assert len(seen) >= 60
+
+
+def save_docs_screenshots(out, character: str = "girl") -> None:
+    """docs/screenshots/mimic_*.png and mirror_*.png with the shipped characters (content/);
+    the astronaut stands in for the webcam: ``python -m tests.game.test_mirror docs/screenshots``.
+    (Mirror at difficulty 50: this cartoon's joy squints, the astronaut's eyes are wide.)"""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
+    os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+    from game.app import App
+    from game.cli.play import canvas_stroke_points
+    from game.eventlog import MemoryEventLog
+    from game.scenes.mimic import PhotoCaptureScene
+    from game.scenes.mirror import MirrorScene
+    from tests.game.helpers import drag
+    from tests.game.test_mimic import take_photo
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = Path(tempfile.mkdtemp())
+    app = App((1280, 720), data_dir=data, event_log=MemoryEventLog(), wall_clock=lambda: 1.7e9)
+    app.state.update(character=character, camera_threaded=False)
+    app.state["camera_factory"] = lambda: StillSource(astronaut_bgr(), repeat=True)
+    cap = app.push(PhotoCaptureScene(app, threaded=False))
+    steps(app, 0.4)
+    app.screenshot(out / "mimic_calibrate.png")
+    app.pop()
+    scene = take_photo(app)
+    app.screenshot(out / "mimic_photo_background.png")
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    steps(app, 2.0)
+    app.screenshot(out / "mimic_sketching.png")
+    scene.new_photo()
+    cap = app.top
+    steps(app, 0.1)
+    tap_button(app, cap, "skip_calibration")
+    tap_button(app, cap, "take_photo")
+    steps(app, 1.3)
+    app.screenshot(out / "mimic_countdown.png")
+    cap.open_picker()
+    steps(app, 0.2)
+    app.screenshot(out / "mimic_picker.png")
+    while app.scenes:
+        app.pop()
+    app.state["camera_factory"] = no_camera
+    app.push(PhotoCaptureScene(app, threaded=False))
+    steps(app, 0.3)
+    app.screenshot(out / "mimic_no_camera.png")
+    app.pop()
+    camera = StillSource(astronaut_bgr(), repeat=True)
+    m = app.push(MirrorScene(app, threaded=False, threshold=50, source=camera))
+    steps(app, 0.4)
+    app.screenshot(out / "mirror_calibrate.png")
+    m.skip_calibration()
+    steps(app, 0.8)
+    app.screenshot(out / "mirror_match.png")
+    steps(app, 1.0)
+    app.screenshot(out / "mirror_celebrate.png")
+    tap_button(app, m, "target_surprise")
+    steps(app, 2.0)
+    app.screenshot(out / "mirror_hint.png")
+    app.pop()
+    wall = StillSource(np.full((480, 640, 3), 190, np.uint8), repeat=True)
+    app.push(MirrorScene(app, threaded=False, calibrate=False, source=wall))
+    steps(app, 0.3)
+    app.screenshot(out / "mirror_no_face.png")
+    app.pop()
+    app.push(MirrorScene(app, threaded=False, calibrate=False, source=no_camera()))
+    steps(app, 0.3)
+    app.screenshot(out / "mirror_no_camera.png")
+    app.pop()
+    app.close()
+
+
+if __name__ == "__main__":
+    import sys
+
+    save_docs_screenshots(*sys.argv[1:])
