@@ -57,6 +57,27 @@ CELEBRATE_S = 3.0
 HOLD_DECAY = 2.0  # below the match, the held time drains at this rate (not reset at once)
 
 
+MAX_TIMELINE_TARGETS = 4
+
+
+def saved_timeline_poses(app) -> list:
+    """The poses of the newest ``<data dir>/timelines/*.json`` (Build-a-Face's save button);
+    [] when there is none or it cannot be read."""
+    from engine.timeline import load_timeline
+
+    folder = app.data_dir / "timelines"
+    try:
+        files = sorted(folder.glob("*.json"), key=lambda p: (p.stat().st_mtime, p.name))
+    except OSError:
+        return []
+    for path in reversed(files):
+        try:
+            return [k.pose for k in load_timeline(path).keys]
+        except (OSError, ValueError) as exc:  # a bad file is skipped, never a crash
+            log.info("timeline %s not used: %s", path.name, exc)
+    return []
+
+
 def default_targets(app) -> list[tuple[str, object]]:
     """(name, Pose) to copy: the Build-a-Face timeline's poses (when one is open below), then
     the presets (the session's emotions when a therapist started one)."""
@@ -70,6 +91,9 @@ def default_targets(app) -> list[tuple[str, object]]:
     if face is not None:
         for i, k in enumerate(getattr(face, "keys", [])):
             out.append((f"timeline:{i + 1}", k.pose))
+    else:  # the newest timeline the child saved in Build-a-Face
+        for i, pose in enumerate(saved_timeline_poses(app)[:MAX_TIMELINE_TARGETS]):
+            out.append((f"timeline:{i + 1}", pose))
     try:
         names = list(app.provider.presets())
     except Exception as exc:  # no content: only timeline poses
@@ -142,6 +166,7 @@ class MirrorScene(UIScene):
         self.meter = Meter((0, 0, 100, 100), show_overall=True)
         self.meter.card = False
         self._static: pygame.Surface | None = None
+        self._thumbs: dict = {}
         self._avatar_src = None
         self._avatar_flat = None
         super().__init__(app)
@@ -183,17 +208,18 @@ class MirrorScene(UIScene):
             for i, (name, _pose) in enumerate(self.targets):
                 r = pygame.Rect(x0 + i * (tb + m // 2), m + (b - tb) // 2, tb, tb)
                 ic = f"face_{name}" if not name.startswith("timeline:") else "film"
-                self.target_buttons.append(
-                    self.button(
-                        r,
-                        ic,
-                        lambda i=i: self.select(i),
-                        name=f"target_{name}",
-                        icon_scale=0.8,
-                        radius=tb // 2,
-                        sound="preset",
-                    )
+                btn = self.button(
+                    r,
+                    ic,
+                    lambda i=i: self.select(i),
+                    name=f"target_{name}",
+                    icon_scale=0.8,
+                    radius=tb // 2,
+                    sound="preset",
                 )
+                if name.startswith("timeline:"):
+                    btn.image = self._thumbnail(i)
+                self.target_buttons.append(btn)
         top = bar
         avail_h = h - top - m
         self.avatar_rect = pygame.Rect(m, top, int(w * 0.5) - m, avail_h)
@@ -235,6 +261,20 @@ class MirrorScene(UIScene):
         self.meter.rect = pygame.Rect(self.meter_rect)
         self._static = None
         self._sync()
+
+    def _thumbnail(self, i: int):
+        """A small picture of target ``i``'s pose (timeline poses have no icon of their own)."""
+        if i in self._thumbs or self.view is None:
+            return self._thumbs.get(i)
+        try:
+            pose = fit_pose(self.character.rig, self.targets[i][1])
+            from engine.solve import solve
+
+            self._thumbs[i] = self.view.thumbnail(solve(self.character.rig, pose), (96, 96))
+        except Exception as exc:  # a thumbnail is a nicety: the film icon stays
+            log.info("no thumbnail: %s", exc)
+            self._thumbs[i] = None
+        return self._thumbs[i]
 
     def _sound_icon(self) -> str:
         return "sound_on" if self.app.sounds.enabled else "sound_off"

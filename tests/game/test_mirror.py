@@ -162,6 +162,26 @@ def test_timeline_poses_are_targets(mapp):
     assert names[0] == "timeline:1" and "joy" in names and "neutral" not in names
 
 
+def test_the_newest_saved_timeline_gives_targets(mapp):
+    from engine.timeline import Timeline, save_timeline
+    from game.scenes.mirror import default_targets
+
+    provider = mapp.provider
+    folder = mapp.data_dir / "timelines"
+    folder.mkdir(parents=True)
+    poses = [provider.preset("joy"), provider.preset("surprise")]
+    save_timeline(folder / "timeline-1.json", Timeline.from_durations(poses, [1.0, 1.0]))
+    (folder / "timeline-2.json").write_text("{not json", encoding="utf-8")  # newest, broken
+    targets = default_targets(mapp)
+    assert [n for n, _p in targets][:3] == ["timeline:1", "timeline:2", "joy"]
+    assert targets[1][1].curves.keys() == poses[1].curves.keys()
+    scene = mirror(mapp, threshold=50)
+    assert scene.find_button("target_timeline:2").image is not None  # a thumbnail, no icon
+    tap_button(mapp, scene, "target_timeline:1")  # the saved joy: the astronaut matches
+    steps(mapp, 1.6)
+    assert [e["target"] for e in events(mapp, "attempt_success")] == ["timeline:1"]
+
+
 def test_session_emotions_and_difficulty(mapp):
     from game.scenes.mirror import default_targets
     from tests.game.test_mimic import FakeRunner
