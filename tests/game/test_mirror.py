@@ -345,7 +345,60 @@ def save_docs_screenshots(out, character: str = "girl") -> None:
     app.close()
 
 
+def measure_frame_time(threaded: bool = True, frames: int = 600, character: str = "girl") -> dict:
+    """UI frame time in Mirror with a file-backed camera (docs/mimic_modes.md): the shipped
+    character, a looped 640x480 astronaut sequence moving sideways, the loop paced at 60 fps.
+    ``python -m tests.game.test_mirror frametime``. Milliseconds."""
+    import os
+    import tempfile
+    import time
+    from pathlib import Path
+
+    import cv2
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
+    os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+    from game.app import App
+    from game.eventlog import MemoryEventLog
+    from game.scenes.camera_common import shared_tracker
+    from game.scenes.mirror import MirrorScene
+
+    shared_tracker()  # loading the model (seconds) is not a frame
+    img = cv2.resize(astronaut_bgr(), (640, 480))
+    camera = ArraySource([np.roll(img, dx, axis=1) for dx in range(0, 40, 2)], loop=True)
+    data = Path(tempfile.mkdtemp())
+    app = App((1280, 720), data_dir=data, event_log=MemoryEventLog(), wall_clock=lambda: 1.7e9)
+    app.state["character"] = character
+    scene = app.push(
+        MirrorScene(app, threaded=threaded, calibrate=False, source=camera, threshold=101)
+    )
+    for _ in range(30):
+        app.step(1 / 60)
+    ms = []
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        app.step(1 / 60)
+        took = time.perf_counter() - t0
+        ms.append(took * 1000)
+        time.sleep(max(0.0, 1 / 60 - took))
+    analysis = list(scene.worker.process_ms)
+    scene.close()
+    app.close()
+    ms = np.array(ms)
+    return {
+        "frame_ms_median": float(np.median(ms)),
+        "frame_ms_p95": float(np.percentile(ms, 95)),
+        "frame_ms_max": float(ms.max()),
+        "frames_over_16_7ms_pct": float((ms > 1000 / 60).mean() * 100),
+        "analysis_ms_median": float(np.median(analysis)),
+    }
+
+
 if __name__ == "__main__":
     import sys
 
-    save_docs_screenshots(*sys.argv[1:])
+    if sys.argv[1:2] == ["frametime"]:
+        for threaded in (True, False):
+            print("threaded" if threaded else "on the UI thread", measure_frame_time(threaded))
+    else:
+        save_docs_screenshots(*sys.argv[1:])
