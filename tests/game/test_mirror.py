@@ -402,3 +402,23 @@ if __name__ == "__main__":
             print("threaded" if threaded else "on the UI thread", measure_frame_time(threaded))
     else:
         save_docs_screenshots(*sys.argv[1:])
+
+
+@pytest.mark.parametrize(
+    "state, text",
+    [
+        ("camera busy", "The camera is busy with another program."),
+        ("starting", "Starting the camera..."),
+        ("no camera", "I can't find a camera. You can play with a photo!"),
+    ],
+)
+def test_each_camera_state_has_its_kind_words(mapp, state, text):
+    from analysis.frames import SourceState
+
+    src = FlakySource(astronaut_bgr())
+    src.state = SourceState(state)
+    scene = mirror(mapp, source=src)
+    steps(mapp, 0.2)
+    assert scene.stage == "camera" and scene.status_text() == text
+    assert scene.find_button("play_with_photo").visible
+    mapp.screenshot(mapp.data_dir / "state.png")  # draws without a frame
