@@ -171,7 +171,7 @@ class FaceTracker:
         redetect_every: int = 30,
         verify_every: int = 4,
         max_misses: int = 1,
-        verify_face_px: int = 96,
+        verify_face_px: int = 88,
     ):
         self.detector = detector or DlibDetector()
         self.landmarker = landmarker or DlibLandmarker()
@@ -205,13 +205,14 @@ class FaceTracker:
         return boxes[pick_face(boxes, grey.shape[1], grey.shape[0], scores)]
 
     def _verify(self, grey: np.ndarray, box: np.ndarray) -> np.ndarray | None:
-        """The detector's box near ``box``, looked for in a window ~2.4x the face, scaled so the
-        face is ~verify_face_px wide; None when the face is not there."""
+        """The detector's box near ``box``, looked for in a window twice the face's size, scaled
+        so the face is ~verify_face_px wide (dlib finds faces from ~80 px); None when the face
+        is not there."""
         self.verifications += 1
         h, w = grey.shape
         size = box[2] - box[0]
         cx, cy = 0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3])
-        half = 1.2 * size
+        half = 1.0 * size
         x0, y0 = int(max(cx - half, 0)), int(max(cy - half, 0))
         x1, y1 = int(min(cx + half, w)), int(min(cy + half, h))
         if x1 - x0 < 16 or y1 - y0 < 16:

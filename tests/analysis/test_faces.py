@@ -52,10 +52,14 @@ def test_tracking_follows_a_moving_face_without_re_detecting(tracker, astronaut_
         assert face is not None
         boxes.append(face.box)
     assert tracker.full_detections - start == 1  # detect once, then track
-    first = boxes[0] - np.repeat(np.array(offsets[0], float)[None], 2, axis=0).reshape(4)
-    for box, (ox, oy) in zip(boxes, offsets, strict=True):
-        rel = box - np.array([ox, oy, ox, oy], float)
-        assert np.abs(rel - first).max() < 8, "the box must move with the face"
+
+    def centre(b):
+        return 0.5 * (b[:2] + b[2:])
+
+    first = centre(boxes[0]) - offsets[0]
+    for box, offset in zip(boxes, offsets, strict=True):
+        assert np.abs(centre(box) - offset - first).max() < 6, "the box must move with the face"
+        assert abs((box[2] - box[0]) / (boxes[0][2] - boxes[0][0]) - 1) < 0.15
     # centre moved by the sequence's total shift
     c0 = 0.5 * (boxes[0][:2] + boxes[0][2:])
     c1 = 0.5 * (boxes[-1][:2] + boxes[-1][2:])
