@@ -238,15 +238,23 @@ class FaceTracker:
         self._landmarks = landmarks
 
     def _flow(self, grey: np.ndarray) -> np.ndarray:
-        """Median motion (2,) of the last landmarks from the previous frame to this one."""
+        """Median motion (2,) of the last landmarks from the previous frame to this one
+        (Lucas-Kanade on a window around the face only, not the whole frame)."""
         prev = self._prev_grey
         if prev is None or prev.shape != grey.shape:
             return np.zeros(2)
-        pts = self._landmarks.astype(np.float32).reshape(-1, 1, 2)
-        size = max(int(round((_bbox(self._landmarks)[2] - _bbox(self._landmarks)[0]) / 6)), 9)
+        lb = _bbox(self._landmarks)
+        face = max(lb[2] - lb[0], lb[3] - lb[1], 8.0)
+        h, w = grey.shape
+        x0, y0 = int(max(lb[0] - 0.6 * face, 0)), int(max(lb[1] - 0.6 * face, 0))
+        x1, y1 = int(min(lb[2] + 0.6 * face, w)), int(min(lb[3] + 0.6 * face, h))
+        if x1 - x0 < 16 or y1 - y0 < 16:
+            return np.zeros(2)
+        pts = (self._landmarks - (x0, y0)).astype(np.float32).reshape(-1, 1, 2)
+        size = max(int(round(face / 6)), 9)
         size += 1 - size % 2
         moved, status, _err = cv2.calcOpticalFlowPyrLK(
-            prev, grey, pts, None, winSize=(size, size), maxLevel=2,
+            prev[y0:y1, x0:x1], grey[y0:y1, x0:x1], pts, None, winSize=(size, size), maxLevel=2,
             criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 10, 0.03),
         )  # fmt: skip
         if moved is None or status is None:
