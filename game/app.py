@@ -21,6 +21,7 @@ import pygame
 
 from game import i18n
 from game.eventlog import EventLog, JsonLinesEventLog
+from game.i18n import _
 from game.input import CANCEL, DOWN, MOVE, UP, InputAdapter, Key, Pointer, Wheel
 from game.settings import Settings, load_settings, save_settings, settings_path, user_data_dir
 from game.sound import Sounds
@@ -155,7 +156,7 @@ class App:
 
     # --- window -----------------------------------------------------------------------------
     def _open_window(self, size) -> pygame.Surface:
-        pygame.display.set_caption("Build a Face")
+        pygame.display.set_caption(_("Build a Face"))
         flags = pygame.RESIZABLE  # the layouts adapt to any size from 1024×768 up
         if self.fullscreen:
             flags = pygame.FULLSCREEN

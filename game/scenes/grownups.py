@@ -58,7 +58,7 @@ class GrownUpsScene(UIScene):
         idle = self.app.settings.idle_minutes
         theme.text(
             surface,
-            f"{idle:g} min",
+            _("{minutes} min").format(minutes=f"{idle:g}"),
             (
                 self.find_button("idle").rect.centerx,
                 self.find_button("idle").rect.bottom + self.px(26),
