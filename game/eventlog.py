@@ -46,6 +46,19 @@ KINDS = (
     "kiosk_unlock",
     "kiosk_locked_attempt",
     "idle_reset",
+    # the mimic and mirror modes (game/scenes/camera_common.py)
+    "attempt_start",
+    "attempt_score",
+    "attempt_success",
+    "attempt_end",
+    "camera_state",
+    "calibrated",
+    "calibration_skipped",
+    "photo_countdown",
+    "photo_taken",
+    "photo_chosen",
+    # the therapist area
+    "pin_changed",
 )
 
 
