@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from content.authoring import canvas_neutral, sketch_pose, stroke_through
+from content.authoring import sketch_pose, stroke_through
 from engine.pose import Pose
 from engine.rig import Rig
+from engine.solve import neutral_points
 
 REFERENCE = "boy"
 
@@ -56,64 +57,94 @@ def _cheeks(dy, dx=0.0):
     return {"cheek_R": r, "cheek_L": [(dx, dy)] * 3}
 
 
+def _lid_shape(outer, mid, inner):
+    r = [(0.0, outer), (0.0, mid), (0.0, inner)]  # R: outer corner, top, inner corner
+    return {"lid_R": r, "lid_L": _mirror(r)}
+
+
 EMOTIONS: dict[str, dict[str, list[tuple[float, float]]]] = {
     "joy": {
         **_brows(-0.08, -0.1, -0.06),
-        **_lids(0.1),
-        **_cheeks(-0.35, 0.04),
-        "mouth_upper": [(-0.12, -0.45), (-0.03, -0.1), (0.0, 0.02), (0.03, -0.1), (0.12, -0.45)],
-        "mouth_lower": [(-0.04, 0.12), (0.0, 0.36), (0.04, 0.12)],
+        **_lids(0.06),
+        **_cheeks(-0.45, 0.05),
+        "mouth_upper": [(-0.1, -0.45), (-0.03, -0.3), (0.0, -0.18), (0.03, -0.3), (0.1, -0.45)],
+        "mouth_lower": [(-0.03, 0.2), (0.0, 0.45), (0.03, 0.2)],
+        "jaw": [(0.0, 0.15)] * 3,
     },
     "sadness": {
-        **_brows(0.2, -0.1, -0.45, 0.03),
-        **_lids(0.28),
-        "mouth_upper": [(0.04, 0.45), (0.0, 0.1), (0.0, -0.08), (0.0, 0.1), (-0.04, 0.45)],
-        "mouth_lower": [(0.03, 0.14), (0.0, 0.0), (-0.03, 0.14)],
-        "jaw": [(0.0, -0.1)] * 3,
+        **_brows(0.3, -0.05, -0.45, 0.06),
+        **_lid_shape(0.35, 0.3, 0.2),
+        "mouth_upper": [(0.02, 0.5), (0.0, 0.18), (0.0, -0.05), (0.0, 0.18), (-0.02, 0.5)],
+        "mouth_lower": [(0.02, 0.12), (0.0, -0.03), (-0.02, 0.12)],
+        "jaw": [(0.0, -0.15)] * 3,
     },
     "anger": {
-        **_brows(0.05, 0.32, 0.5, 0.07),
-        **_lids(0.12),
-        "nose": [(-0.12, -0.08), (0.0, 0.0), (0.12, -0.08)],
-        "mouth_upper": [(0.09, 0.12), (0.03, 0.08), (0.0, 0.08), (-0.03, 0.08), (-0.09, 0.12)],
-        "mouth_lower": [(0.02, -0.12), (0.0, -0.15), (-0.02, -0.12)],
+        **_brows(-0.35, 0.1, 0.32, 0.06),
+        **_lid_shape(0.1, 0.25, 0.3),
+        "nose": [(-0.15, -0.1), (0.0, 0.0), (0.15, -0.1)],
+        "mouth_upper": [(-0.03, 0.35), (0.0, 0.22), (0.0, 0.2), (0.0, 0.22), (0.03, 0.35)],
+        "mouth_lower": [(0.0, -0.06), (0.0, -0.12), (0.0, -0.06)],
+        "jaw": [(0.0, -0.1)] * 3,
     },
     "fear": {
-        **_brows(-0.12, -0.3, -0.45, 0.05),
-        **_lids(-0.25),
-        "mouth_upper": [(-0.12, 0.12), (-0.04, 0.0), (0.0, -0.04), (0.04, 0.0), (0.12, 0.12)],
-        "mouth_lower": [(-0.04, 0.3), (0.0, 0.38), (0.04, 0.3)],
-        "jaw": [(0.0, 0.3)] * 3,
+        **_brows(0.0, -0.2, -0.45, 0.08),
+        **_lid_shape(-0.12, -0.32, -0.12),
+        "mouth_upper": [(-0.14, 0.2), (-0.05, 0.02), (0.0, -0.02), (0.05, 0.02), (0.14, 0.2)],
+        "mouth_lower": [(-0.06, 0.35), (0.0, 0.38), (0.06, 0.35)],
+        "jaw": [(0.0, 0.35)] * 3,
     },
     "disgust": {
-        **_brows(0.15, 0.22, 0.3, 0.04),
-        **_lids(0.22),
-        **_cheeks(-0.22),
-        "nose": [(-0.06, -0.4), (0.0, -0.3), (0.06, -0.4)],
-        "mouth_upper": [(0.0, 0.18), (0.0, -0.35), (0.0, -0.3), (0.0, -0.35), (0.0, 0.18)],
-        "mouth_lower": [(0.0, 0.12), (0.0, 0.2), (0.0, 0.12)],
+        **_brows(0.05, 0.22, 0.32, 0.06),
+        **_lid_shape(0.2, 0.3, 0.32),
+        **_cheeks(-0.4),
+        "nose": [(-0.06, -0.35), (0.0, -0.3), (0.06, -0.35)],
+        "mouth_upper": [(0.0, 0.5), (0.0, -0.45), (0.0, -0.35), (0.0, -0.45), (0.0, 0.5)],
+        "mouth_lower": [(0.0, 0.3), (0.0, 0.3), (0.0, 0.3)],
     },
     "surprise": {
-        **_brows(-0.45, -0.55, -0.45),
-        **_lids(-0.25),
-        "mouth_upper": [(0.12, 0.05), (0.03, -0.16), (0.0, -0.2), (-0.03, -0.16), (-0.12, 0.05)],
-        "mouth_lower": [(0.05, 0.4), (0.0, 0.5), (-0.05, 0.4)],
+        **_brows(-0.3, -0.4, -0.35),
+        **_lid_shape(-0.12, -0.32, -0.12),
+        "mouth_upper": [(0.14, 0.2), (0.05, -0.2), (0.0, -0.25), (-0.05, -0.2), (-0.14, 0.2)],
+        "mouth_lower": [(-0.04, 0.45), (0.0, 0.45), (0.04, 0.45)],
         "jaw": [(0.0, 0.5)] * 3,
     },
 }
 
+# region → d factor per preset (1 = the character's default reach, eq. 3.3)
+D_FACTORS: dict[str, dict[str, float]] = {
+    "joy": {"mouth_upper": 1.6, "mouth_lower": 1.3, "cheek_R": 1.4, "cheek_L": 1.4},
+    "sadness": {"mouth_upper": 2.0, "brow_R": 1.3, "brow_L": 1.3},
+    "anger": {"brow_R": 1.5, "brow_L": 1.5, "mouth_upper": 2.0},
+    "fear": {"brow_R": 1.3, "brow_L": 1.3, "mouth_upper": 1.4, "mouth_lower": 1.2, "jaw": 1.3},
+    "disgust": {
+        "nose": 1.5,
+        "mouth_upper": 2.0,
+        "brow_R": 1.4,
+        "brow_L": 1.4,
+        "cheek_R": 1.4,
+        "cheek_L": 1.4,
+    },
+    "surprise": {"brow_R": 1.2, "brow_L": 1.2, "mouth_upper": 1.5, "mouth_lower": 1.6, "jaw": 1.6},
+}
+
 
 def preset_pose(rig: Rig, name: str) -> Pose:
-    """Author one preset on ``rig`` (the reference character's rig when writing the files)."""
+    """Author one preset on ``rig`` (the reference character's rig when writing the files).
+
+    A region's moves are canvas units of its deformation space *at the preset's d factor*
+    (``D_FACTORS``): the stroke starts from the neutral curve as it sits on that wider canvas,
+    so a factor above 1 lets the same move reach further than the canvas edge would allow."""
     if name == "neutral":
         return Pose(name="neutral")
+    factors = D_FACTORS.get(name, {})
+    dpose = Pose(d=factors)
     strokes = {}
     for region, moves in EMOTIONS[name].items():
-        base = canvas_neutral(rig, region)
+        base = neutral_points(rig, region, "canvas", pose=dpose)
         pts = base + np.asarray(moves, np.float64)
         pts = np.clip(pts, 0.0, 1.0)
         strokes[region] = stroke_through(pts)
-    return sketch_pose(rig, strokes, name=name)
+    return sketch_pose(rig, strokes, d=factors, name=name)
 
 
 def write_presets(folder=None) -> list[str]:
