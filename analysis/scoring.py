@@ -159,9 +159,9 @@ def _base(feature: str) -> tuple[str, str | None]:
     return feature, None
 
 
-def _hint(diff_face: np.ndarray) -> Hint | None:
+def _hint(diff_face: np.ndarray, target_face: np.ndarray | None = None) -> Hint | None:
     """The most helpful hint from per-feature differences (target - face) in the *face's own*
-    side convention (F,)."""
+    side convention (F,); ``target_face`` (F,) the target in that convention."""
     weighted = np.array([abs(diff_face[i]) * WEIGHTS[f] for i, f in enumerate(FEATURES)])
     i = int(np.argmax(weighted))
     amount = float(abs(diff_face[i]))
@@ -177,6 +177,9 @@ def _hint(diff_face: np.ndarray) -> Hint | None:
         if np.sign(other) == direction and abs(other) >= 0.5 * amount:
             side = None  # both sides need the same change
     gentle = amount < SMALL_CHANGE
+    if base == "eye_open" and direction < 0 and target_face is not None:
+        # "close your eyes" only when the target's eyes are (nearly) shut; a squint is gentle
+        gentle = gentle or target_face[i] > -0.9
     if side is None or side_big is None:
         side = None
         text = small if gentle else big
@@ -221,7 +224,7 @@ def compare(face: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Sco
     return Score(
         overall=float(overall),
         areas=areas,
-        hint=_hint(diff_face),
+        hint=_hint(diff_face, target[list(MIRROR)] if mirrored else target),
         differences={f: float(d) for f, d in zip(FEATURES, diff_face, strict=True)},
     )
 

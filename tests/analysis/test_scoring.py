@@ -128,3 +128,11 @@ def test_every_hint_is_one_of_the_listed_sentences():
         assert hint is not None and hint.text in sentences, hint
         seen.add(hint.text)
     assert len(seen) > 30
+
+
+def test_a_squinting_target_asks_for_a_little_squint_not_closed_eyes():
+    wide = rel(eyes=0.06)
+    squint = rel(eyes=-0.04)  # eye_open -0.67 of the range: a smile's squint
+    shut = rel(eyes=-0.09)  # -1.5: eyes closed
+    assert compare(wide, squint).hint.text == "Close your eyes a little"
+    assert compare(wide, shut).hint.text == "Close your eyes"
