@@ -235,8 +235,8 @@ def _film(g, s, c):
     )
 
 
-@_icon("sound_on")
-def _sound_on(g, s, c):
+def _speaker(g, s, c):
+    """The loudspeaker both sound icons share."""
     pygame.draw.polygon(
         g,
         c,
@@ -249,6 +249,11 @@ def _sound_on(g, s, c):
             (s * 0.14, s * 0.62),
         ],
     )
+
+
+@_icon("sound_on")
+def _sound_on(g, s, c):
+    _speaker(g, s, c)
     w = _w(s, 0.06)
     _arc(g, c, (s * 0.5, s * 0.5), s * 0.16, math.radians(-45), math.radians(45), w)
     _arc(g, c, (s * 0.5, s * 0.5), s * 0.3, math.radians(-45), math.radians(45), w)
@@ -256,18 +261,7 @@ def _sound_on(g, s, c):
 
 @_icon("sound_off")
 def _sound_off(g, s, c):
-    pygame.draw.polygon(
-        g,
-        c,
-        [
-            (s * 0.14, s * 0.38),
-            (s * 0.3, s * 0.38),
-            (s * 0.5, s * 0.2),
-            (s * 0.5, s * 0.8),
-            (s * 0.3, s * 0.62),
-            (s * 0.14, s * 0.62),
-        ],
-    )
+    _speaker(g, s, c)
     w = _w(s, 0.07)
     pygame.draw.line(g, c, (s * 0.62, s * 0.38), (s * 0.84, s * 0.62), w)
     pygame.draw.line(g, c, (s * 0.84, s * 0.38), (s * 0.62, s * 0.62), w)
