@@ -74,17 +74,17 @@ EMOTIONS: dict[str, dict[str, list[tuple[float, float]]]] = {
     "sadness": {
         **_brows(0.3, -0.05, -0.45, 0.06),
         **_lid_shape(0.35, 0.3, 0.2),
-        "mouth_upper": [(0.02, 0.5), (0.0, 0.18), (0.0, -0.05), (0.0, 0.18), (-0.02, 0.5)],
-        "mouth_lower": [(0.0, 0.05), (0.0, -0.05), (0.0, 0.05)],
+        "mouth_upper": [(0.05, 0.5), (0.0, 0.2), (0.0, 0.0), (0.0, 0.2), (-0.05, 0.5)],
+        "mouth_lower": [(0.0, 0.08), (0.0, 0.0), (0.0, 0.08)],
         "jaw": [(0.0, -0.15)] * 3,
     },
     "anger": {
         **_brows(-0.35, 0.1, 0.32, 0.06),
         **_lid_shape(0.1, 0.25, 0.3),
         "nose": [(-0.15, -0.1), (0.0, 0.0), (0.15, -0.1)],
-        "mouth_upper": [(-0.03, 0.35), (0.0, 0.22), (0.0, 0.2), (0.0, 0.22), (0.03, 0.35)],
-        "mouth_lower": [(0.0, -0.06), (0.0, -0.12), (0.0, -0.06)],
-        "jaw": [(0.0, -0.1)] * 3,
+        "mouth_upper": [(-0.06, 0.25), (-0.02, 0.1), (0.0, 0.06), (0.02, 0.1), (0.06, 0.25)],
+        "mouth_lower": [(0.0, -0.02), (0.0, -0.05), (0.0, -0.02)],
+        "jaw": [(0.0, -0.05)] * 3,
     },
     "fear": {
         **_brows(0.08, -0.1, -0.4, 0.1),
@@ -115,7 +115,7 @@ EMOTIONS: dict[str, dict[str, list[tuple[float, float]]]] = {
 
 # region → d factor per preset (1 = the character's default reach, eq. 3.3)
 D_FACTORS: dict[str, dict[str, float]] = {
-    "joy": {"mouth_upper": 1.6, "mouth_lower": 1.3, "cheek_R": 1.4, "cheek_L": 1.4},
+    "joy": {"mouth_upper": 2.0, "mouth_lower": 1.3, "cheek_R": 1.4, "cheek_L": 1.4},
     "sadness": {"mouth_upper": 2.0, "brow_R": 1.3, "brow_L": 1.3},
     "anger": {"brow_R": 1.5, "brow_L": 1.5, "mouth_upper": 2.0},
     "fear": {"brow_R": 1.3, "brow_L": 1.3, "mouth_upper": 1.4, "mouth_lower": 1.2, "jaw": 1.3},
