@@ -8,18 +8,40 @@ carry no character numbers, so they retarget to every character of the layout.
 
 Regenerate the files with ``python -m content.presets`` after changing the strokes.
 
+The presets are drawn strong, for children who find faces hard to read: each one is
+exaggerated cartoon-style and differs from the others in the mouth *and* in the brows/eyes.
+Where a canvas edge would cap a move, the region's d factor (``D_FACTORS``, eq. 3.3) widens its
+deformation space; the moves are then canvas units of the widened space. Limits found by
+measurement on the four shipped characters (front-visible skin triangles turned over, the lips'
+inner points, the brows' visibility):
+
+- upper lids rise at most ~0.3 of their canvas at the top (0.12 at the corners): further, the
+  lid shells fold under the skin;
+- brows go down at most ~0.32 at d 1.5: on blu and the cat the Z stage's ray from the joint's
+  neutral normal then starts inside the head and lands on the back of it (the joint jumps);
+  brow moves up hide under the boy's hair and the girl's bangs (so surprise/fear raise them
+  moderately);
+- the lower lip opens at most ~0.45 at d 1.6 (surprise): further, blu's skin between the lip and
+  the chin folds (the chin joint mostly slides back along the jaw instead of dropping).
+
 Action units used (Ekman & Friesen's prototypes):
 
-- joy: AU6 cheek raiser + AU12 lip-corner puller (+ AU25 lips part);
-- sadness: AU1 inner-brow raiser + AU4 brow lowerer + AU15 lip-corner depressor + AU17 chin
-  raiser (upper lids droop);
-- anger: AU4 brow lowerer + AU5/AU7 lid raiser and tightener + AU23/AU24 lip tightener and
-  pressor (+ AU38 nostril dilator);
-- fear: AU1 + AU2 + AU4 (brows raised and drawn together) + AU5 upper-lid raiser + AU20 lip
-  stretcher + AU26 jaw drop;
+- joy: AU6 cheek raiser + AU12 lip-corner puller + AU25/26 (a wide open grin showing the upper
+  teeth: corners far up and out, the lower lip dropped into a U);
+- sadness: AU1 inner-brow raiser + AU4 brow lowerer (brows slanting up to the middle) + AU15
+  lip-corner depressor + AU17 chin raiser (a closed, arched mouth), upper lids drooping most
+  at the outer corners;
+- anger: AU4 brow lowerer (inner brows down and together, outer ends up: a V) + AU5/AU7 (the
+  lids slant down towards the nose, a glare) + AU23/AU24 lips pressed into a flat, wide line
+  (+ AU38 nostril dilator);
+- fear: AU1 + AU2 + AU4 (brows raised in the middle and drawn together) + AU5 (eyes wide) + AU20
+  lip stretcher + AU26 jaw drop (a wide, flat open mouth);
 - disgust: AU9 nose wrinkler + AU10 upper-lip raiser + AU15 lip-corner depressor + AU16
-  lower-lip depressor (AU6 cheeks up, brows lowered);
-- surprise: AU1 + AU2 brow raisers + AU5 upper-lid raiser + AU26 jaw drop.
+  lower-lip depressor (AU6 cheeks up, lids narrowed): a one-sided sneer (the character's right
+  lip and brow), the other brow staying up, so it cannot be mistaken for an open-mouthed
+  surprise or fear;
+- surprise: AU1 + AU2 brow raisers + AU5B upper-lid raiser + AU26 jaw drop (a round open
+  mouth: corners pulled in, both lips far apart).
 """
 
 from __future__ import annotations
@@ -115,7 +137,7 @@ EMOTIONS: dict[str, dict[str, list[tuple[float, float]]]] = {
 
 # region → d factor per preset (1 = the character's default reach, eq. 3.3)
 D_FACTORS: dict[str, dict[str, float]] = {
-    "joy": {"mouth_upper": 2.0, "mouth_lower": 1.3, "cheek_R": 1.4, "cheek_L": 1.4},
+    "joy": {"mouth_upper": 2.0, "mouth_lower": 1.3},
     "sadness": {"mouth_upper": 2.0, "brow_R": 1.3, "brow_L": 1.3},
     "anger": {"brow_R": 1.5, "brow_L": 1.5, "mouth_upper": 2.0},
     "fear": {"brow_R": 1.3, "brow_L": 1.3, "mouth_upper": 1.4, "mouth_lower": 1.2, "jaw": 1.3},
