@@ -38,7 +38,8 @@ class LayoutMismatch(ValueError):
 class Rig:
     """Joints + regions + the hidden reference mesh R_m (the undeformed surface joints slide
     on). ``skin`` holds the sparse skin weights of the render mesh, when there is one.
-    ``ray_offset`` is the length of n in eq. 3.6 (default: 5 % of the surface's diagonal)."""
+    ``ray_offset`` is the length of n in eq. 3.6 (default: the surface's diagonal, so p_aux is
+    always outside the head, however far a stroke pulled j1 inside it)."""
 
     layout: str
     joints: tuple[Joint, ...]
@@ -71,7 +72,7 @@ class Rig:
         if self.skin is not None and self.skin.joint_count != len(names):
             raise ValueError("skin weights were made for a different number of joints")
         if not self.ray_offset:
-            object.__setattr__(self, "ray_offset", 0.05 * float(self.surface.scale))
+            object.__setattr__(self, "ray_offset", float(self.surface.scale))
         neutral = np.array([j.neutral for j in self.joints], dtype=np.float64)
         neutral.setflags(write=False)
         object.__setattr__(self, "neutral", neutral)

@@ -101,12 +101,36 @@ def cast_first(mesh: trimesh.Trimesh, origins, dirs):
 
 def tangent_project(mesh: trimesh.Trimesh, points, normals, offset: float) -> np.ndarray:
     """Eq. 3.6, the Z stage: p_aux = j1 + offset·n, a ray from p_aux along −n onto the reference
-    mesh; the hit nearest to j1 is the joint's final position j2. A ray that hits nothing keeps
-    the nearest surface point instead (never NaN). (n, 3) → (n, 3)."""
+    mesh; of its hits, the one nearest to j1 is the joint's final position j2. A ray that hits
+    nothing keeps the nearest surface point instead (never NaN). (n, 3) → (n, 3).
+
+    The ray is cast as two single-hit rays from (just beside) j1, one along −n and one along +n
+    up to p_aux, and the nearer hit is kept: the same answer as walking every hit of the ray
+    from p_aux, at a fraction of the cost."""
     points = np.asarray(points, np.float64)
     normals = np.asarray(normals, np.float64)
-    aux = points + offset * normals
-    hits, _tri, hit = cast_nearest(mesh, aux, -normals, points)
-    if not hit.all():
-        hits[~hit] = closest_points(mesh, points[~hit])[0]
-    return hits
+    count = len(points)
+    if count == 0:
+        return points.copy()
+    eps = 1e-4 * float(mesh.scale)
+    origins = np.concatenate([points + eps * normals, points - eps * normals])
+    dirs = np.concatenate([-normals, normals])
+    tri, ray = mesh.ray.intersects_id(origins, dirs, multiple_hits=False)[:2]
+    tri, ray = np.asarray(tri, np.int64), np.asarray(ray, np.int64)
+    best = np.full(count, np.inf)
+    out = np.zeros((count, 3))
+    if len(tri):
+        loc = _exact_hits(mesh, origins[ray], dirs[ray], tri)
+        joint = ray % count
+        dist = np.linalg.norm(loc - points[joint], axis=1)
+        outward = ray >= count
+        keep = ~outward | (dist <= offset)  # nothing beyond p_aux
+        joint, dist, loc = joint[keep], dist[keep], loc[keep]
+        order = np.lexsort((dist, joint))
+        first = order[np.r_[True, joint[order][1:] != joint[order][:-1]]] if len(order) else order
+        best[joint[first]] = dist[first]
+        out[joint[first]] = loc[first]
+    missed = ~np.isfinite(best)
+    if missed.any():
+        out[missed] = closest_points(mesh, points[missed])[0]
+    return out

@@ -204,3 +204,13 @@ def test_first_billboard_stroke_moves_parallel_to_the_plane(rig):
     curve = billboard_curve(rig, "brow", target, board, Pose())
     got = solve(rig, Pose().with_curve("brow", curve))[rig.region_joints["brow"]]
     np.testing.assert_allclose(got, neutral + [0.0, 0.1, 0.0], atol=1e-9)
+
+
+def test_eq_3_6_a_joint_pulled_deep_inside_comes_back_to_the_front(rig):
+    # a stroke with a large d can put j1 well inside the head: j1 = (0, 0.3, 0.4) on the unit
+    # sphere (0.5 deep), n = (0, 0, 1). The line j1 + s·n meets the sphere at z = ±sqrt(1 − 0.09)
+    # = ±0.9539; the front hit (0.5539 away) is nearer than the back (1.3539): j2 = (0, 0.3, 0.9539)
+    # (tessellated sphere: within 1 %). The default offset puts p_aux outside the head.
+    j2 = surface.tangent_project(rig.surface, [[0.0, 0.3, 0.4]], [[0.0, 0.0, 1.0]], rig.ray_offset)
+    np.testing.assert_allclose(j2, [[0.0, 0.3, np.sqrt(1 - 0.09)]], atol=0.01)
+    assert rig.ray_offset == rig.size
