@@ -31,6 +31,7 @@ bench: venv
 # every game scene at 1280x720 and 1024x768, driven by synthetic pointer events (docs/game.md)
 screenshots: venv
 	SDL_VIDEODRIVER=offscreen $(BIN)/buildaface play --screenshots docs/screenshots
+	SDL_VIDEODRIVER=offscreen $(BIN)/python -m tests.game.test_mirror docs/screenshots
 
 # every shipped character x every preset pose, rendered offscreen (docs/rendering.md)
 contact-sheet: venv
