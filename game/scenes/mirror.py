@@ -79,8 +79,8 @@ def saved_timeline_poses(app) -> list:
 
 
 def default_targets(app) -> list[tuple[str, object]]:
-    """(name, Pose) to copy: the Build-a-Face timeline's poses (when one is open below), then
-    the presets (the session's emotions when a therapist started one)."""
+    """(name, Pose) to copy: the Build-a-Face timeline's poses (open below, or the one it kept
+    when the child went back to the menus; else the newest saved timeline), then the presets (the session's emotions when a therapist started one)."""
     out: list[tuple[str, object]] = []
     try:
         from game.scenes.build_a_face import BuildAFaceScene
@@ -88,8 +88,10 @@ def default_targets(app) -> list[tuple[str, object]]:
         face = app.find(BuildAFaceScene)
     except ImportError:
         face = None
-    if face is not None:
-        for i, k in enumerate(getattr(face, "keys", [])):
+    left = app.state.get("face") or {}  # the timeline Build-a-Face keeps when the child leaves
+    keys = getattr(face, "keys", []) if face is not None else left.get("keys", [])
+    if keys:
+        for i, k in enumerate(keys[:MAX_TIMELINE_TARGETS]):
             out.append((f"timeline:{i + 1}", k.pose))
     else:  # the newest timeline the child saved in Build-a-Face
         for i, pose in enumerate(saved_timeline_poses(app)[:MAX_TIMELINE_TARGETS]):

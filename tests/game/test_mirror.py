@@ -162,6 +162,21 @@ def test_timeline_poses_are_targets(mapp):
     assert names[0] == "timeline:1" and "joy" in names and "neutral" not in names
 
 
+def test_the_timeline_build_a_face_kept_gives_targets(mapp):
+    from game.scenes.build_a_face import BuildAFaceScene
+    from game.scenes.mirror import default_targets
+
+    face = mapp.push(BuildAFaceScene(mapp))
+    mapp.step(DT)
+    face.use_preset("sadness")
+    face.save_pose()
+    face.back()  # the child goes back to the menus: the timeline waits in app.state
+    assert mapp.find(BuildAFaceScene) is None
+    targets = default_targets(mapp)
+    assert targets[0][0] == "timeline:1"
+    assert targets[0][1].curves.keys() == mapp.provider.preset("sadness").curves.keys()
+
+
 def test_the_newest_saved_timeline_gives_targets(mapp):
     from engine.timeline import Timeline, save_timeline
     from game.scenes.mirror import default_targets
