@@ -66,6 +66,14 @@ def verify_pin(pin: str, stored: str) -> bool:
     return False
 
 
+def is_pin_record(stored: str) -> bool:
+    """True when ``stored`` has the shape of a PIN record (scrypt, or the legacy SHA-256 hex)."""
+    parts = stored.split("$")
+    if len(parts) == 6 and parts[0] == _PREFIX:
+        return all(parts[1:4]) and all(c in "0123456789abcdef" for c in parts[4] + parts[5])
+    return len(stored) == 64 and all(c in "0123456789abcdef" for c in stored)
+
+
 def needs_rehash(stored: str) -> bool:
     """True for records in an older or weaker form: re-store after the next correct PIN."""
     parts = stored.split("$")

@@ -7,12 +7,13 @@ warning is logged. Writes are atomic (engine.files.write_atomic).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import os
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+
+from game import security
 
 log = logging.getLogger(__name__)
 
@@ -32,27 +33,23 @@ def user_data_dir() -> Path:
     return Path(_dir("buildaface", appauthor=False))
 
 
-def hash_pin(pin: str) -> str:
-    """The stored form of a PIN (so the settings file does not hold it in clear)."""
-    return hashlib.sha256(("buildaface-pin:" + pin).encode("utf-8")).hexdigest()
-
-
 @dataclass(frozen=True)
 class Settings:
     sound: bool = True
     music: bool = False
     language: str = "en"
     idle_minutes: float = 3.0
-    pin_hash: str = hash_pin(DEFAULT_PIN)
+    pin_hash: str = ""  # a salted scrypt record (game.security); "" = the default PIN
     character: str = ""  # last chosen character id ("" = first one)
 
     def check_pin(self, pin: str) -> bool:
-        return hash_pin(pin) == self.pin_hash
+        if not self.pin_hash:
+            return pin == DEFAULT_PIN
+        return security.verify_pin(pin, self.pin_hash)
 
     def with_pin(self, pin: str) -> Settings:
-        if not (pin.isdigit() and 4 <= len(pin) <= 8):
-            raise ValueError("a PIN is 4 to 8 digits")
-        return replace(self, pin_hash=hash_pin(pin))
+        """A copy with ``pin`` (4–8 digits, else ValueError) stored as a salted hash."""
+        return replace(self, pin_hash=security.hash_pin(pin))
 
     def to_dict(self) -> dict:
         return {"schema": SCHEMA, **asdict(self)}
@@ -80,10 +77,8 @@ class Settings:
             kw["idle_minutes"] = float(v)
         if "pin_hash" in data:
             v = data["pin_hash"]
-            if not (
-                isinstance(v, str) and len(v) == 64 and all(c in "0123456789abcdef" for c in v)
-            ):
-                raise FileFormatError(path, "pin_hash", "a sha256 hex digest")
+            if not (isinstance(v, str) and (v == "" or security.is_pin_record(v))):
+                raise FileFormatError(path, "pin_hash", "a salted PIN hash (never the PIN)")
             kw["pin_hash"] = v
         if "character" in data:
             if not isinstance(data["character"], str):

@@ -137,3 +137,11 @@ def test_music_toggle_saves_the_setting(app, data_dir):
     tap_button(app, scene, "music")
     assert app.sounds.music and scene.find_button("music").icon_name == "music_on"
     assert load_settings(data_dir / "settings.json").music is True
+
+
+def test_the_settings_pin_is_a_salted_hash_never_the_pin(tmp_path):
+    a, b = Settings().with_pin("4321"), Settings().with_pin("4321")
+    assert a.pin_hash != b.pin_hash  # a fresh salt each time
+    assert a.pin_hash.startswith("scrypt$") and "4321" not in a.pin_hash
+    assert a.check_pin("4321") and b.check_pin("4321") and not a.check_pin("1234")
+    assert Settings().check_pin("1234")  # the default PIN until a therapist changes it
