@@ -48,6 +48,9 @@ class Scene:
 
     opaque = True  # False: an overlay, the scene beneath is drawn first
     name = "scene"
+    # True for scenes whose tap positions would give away what was typed (PIN pads, the name
+    # keyboard): their taps are logged without coordinates.
+    private_input = False
 
     def __init__(self, app: App) -> None:
         self.app = app
@@ -311,13 +314,15 @@ class App:
             if item.kind != MOVE or item.pressed:
                 self.last_input = self.time
             if item.kind == DOWN:
-                self.event_log.record(
-                    "tap",
-                    x=round(item.x),
-                    y=round(item.y),
-                    id=item.id,
-                    scene=top.name if top else "",
+                where = (
+                    {}
+                    if getattr(top, "private_input", False)
+                    else {
+                        "x": round(item.x),
+                        "y": round(item.y),
+                    }
                 )
+                self.event_log.record("tap", **where, id=item.id, scene=top.name if top else "")
             self._track_corner(item)
             if top is not None:
                 top.pointer(item)

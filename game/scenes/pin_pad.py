@@ -13,6 +13,7 @@ from game.widgets.pinpad import PinPad
 
 class PinPadScene(Overlay):
     name = "pin_pad"
+    private_input = True  # tap positions would give the digits/letters away
 
     def __init__(self, app) -> None:
         self.attempts = 0

@@ -28,6 +28,7 @@ def capitalise(text: str) -> str:
 
 class NameEntryScene(TherapistScene):
     name = "therapist_name"
+    private_input = True  # tap positions would give the digits/letters away
 
     def __init__(self, app, prompt: str, initial: str, on_done: Callable[[str], None]) -> None:
         self.prompt = prompt

@@ -12,6 +12,7 @@ from game.widgets.pinpad import PinPad
 
 class ChangePinScene(TherapistScene):
     name = "therapist_pin"
+    private_input = True  # tap positions would give the digits/letters away
 
     def __init__(self, app) -> None:
         self.first: str | None = None

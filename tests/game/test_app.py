@@ -129,6 +129,12 @@ def test_wrong_pin_keeps_it_locked_right_pin_opens_grownups(make_app):
     assert app.top.attempts == 1
     _type_pin(app, "1234")  # the default PIN
     assert isinstance(app.top, GrownUpsScene)
+    # the PIN pad's taps are logged without positions (they would give the PIN away)
+    pad_taps = [e for e in app.event_log.events if e["kind"] == "tap" and e["scene"] == "pin_pad"]
+    assert len(pad_taps) >= 8 and all("x" not in e and "y" not in e for e in pad_taps)
+    assert all(
+        "x" in e for e in app.event_log.events if e["kind"] == "tap" and e["scene"] == "start"
+    )
     assert app.running
     tap(app, *app.top.find_button("quit").rect.center)
     assert not app.running
