@@ -470,6 +470,12 @@ class App:
         self.close()
 
     def close(self) -> None:
+        runner = self.state.pop("therapist_session", None)  # a therapist's session ends with us
+        if runner is not None and not getattr(runner, "ended", True):
+            try:
+                runner.end()
+            except Exception as exc:  # closing must never fail on the database
+                log.warning("therapist session not ended cleanly: %s", exc)
         self.event_log.record("session_end", frames=self.frames, game_time=round(self.time, 2))
         self.event_log.close()
         self._views.clear()

@@ -330,3 +330,18 @@ def test_many_children_page_by_page(env):
     assert shown() == ids[7:] and not find(app.top.ui, "next_page").enabled
     tap(app, "prev_page")
     assert shown() == ids[:7]
+
+
+def test_closing_the_game_ends_the_running_session_and_its_attempt(env):
+    from game.storage.models import SessionConfig
+    from game.storage.session import SessionRunner
+
+    app, db = env, env.storage
+    child = db.create_child("Rui", now=app.clock())
+    runner = SessionRunner.start(db, child, SessionConfig(), None, app.clock)
+    app.state["therapist_session"] = runner
+    runner.begin_attempt("mirror", "happy")
+    app.clock.t += 5.0
+    app.close()  # the fixture's close afterwards finds nothing left to end
+    assert runner.ended and db.session(runner.session.id).ended_at == app.clock.t
+    assert "therapist_session" not in app.state
