@@ -40,6 +40,9 @@ FACE_PREVIEW_EVERY = 4  # updates between live previews of a stroke drawn on the
 
 class BuildAFaceScene(UIScene):
     name = "build_a_face"
+    # During a therapist's session every saved pose is one attempt of this mode (its time to
+    # create and its curves created/modified/deleted are the report's effort measures).
+    attempt_mode: str | None = "build"
 
     def __init__(self, app, character_id: str | None = None) -> None:
         self.chars = load_characters(app)
@@ -322,6 +325,9 @@ class BuildAFaceScene(UIScene):
 
     # --- tools -------------------------------------------------------------------------------
     def back(self) -> None:
+        runner = self._session()
+        if runner is not None and runner.attempt is not None:
+            runner.end_attempt(success=False, status="abandoned")  # a pose left unsaved
         # the face and its timeline wait for the child's return (cleared by the kiosk's idle)
         self.app.state["face"] = {
             "history": self.editor.history,
@@ -405,12 +411,29 @@ class BuildAFaceScene(UIScene):
             log.info("thumbnail failed: %s", exc)
             return None
 
+    def _session(self):
+        """The therapist's running session, when this scene records attempts into one."""
+        runner = self.app.state.get("therapist_session")
+        if self.attempt_mode and runner is not None and not getattr(runner, "ended", False):
+            return runner
+        return None
+
+    def enter(self) -> None:
+        super().enter()
+        runner = self._session()
+        if runner is not None and runner.attempt is None:
+            runner.begin_attempt(self.attempt_mode)
+
     def save_pose(self) -> None:
         if len(self.keys) >= self.strip.capacity():
             return
         pose = self.editor.pose
         self.keys.append(KeyEntry(pose, 1.0, "cosine", self._thumbnail(pose)))
         self.editor.pose_saved(len(self.keys) - 1)
+        runner = self._session()
+        if runner is not None:  # this pose is done; the next one starts now
+            runner.end_attempt(success=True)
+            runner.begin_attempt(self.attempt_mode)
         self.strip.selected = None
         r = self.strip.tile_rect(len(self.keys) - 1)
         self.toast("check", r.center)

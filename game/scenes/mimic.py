@@ -654,6 +654,7 @@ class MimicScene(BuildAFaceScene):
     """Build-a-Face over the photo, with a meter of how close the avatar is to it."""
 
     name = "mimic"
+    attempt_mode = None  # mimic records its own attempts (camera_common.AttemptLog)
 
     def __init__(self, app, photo: Photo, character_id: str | None = None) -> None:
         self.photo = photo

@@ -345,3 +345,29 @@ def test_closing_the_game_ends_the_running_session_and_its_attempt(env):
     app.close()  # the fixture's close afterwards finds nothing left to end
     assert runner.ended and db.session(runner.session.id).ended_at == app.clock.t
     assert "therapist_session" not in app.state
+
+
+def test_build_a_face_records_each_saved_pose_as_an_attempt_of_the_session(env):
+    from game.scenes.build_a_face import BuildAFaceScene
+    from game.storage.models import SessionConfig
+    from game.storage.session import SessionRunner
+    from tests.game.helpers import canvas_stroke_points, drag, tap_button
+
+    app, db = env, env.storage
+    child = db.create_child("Ines", now=app.clock())
+    runner = SessionRunner.start(db, child, SessionConfig(), app.event_log, app.clock)
+    app.state["therapist_session"] = runner
+    scene = app.push(BuildAFaceScene(app))
+    app.step(1 / 60)
+    assert runner.attempt is not None and runner.attempt.mode == "build"
+    # two curves drawn, one redrawn (modified), in 30 s of game-clock time, then saved
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    drag(app, canvas_stroke_points(scene, "brow_R", "smile"))
+    app.clock.t += 30.0
+    tap_button(app, scene, "save_pose")
+    first, *_ = db.attempts(session_id=runner.session.id)
+    assert first.mode == "build" and first.success and first.curves_created >= 2
+    assert runner.attempt is not None  # the next pose's attempt has begun
+    scene.back()  # leaving with that pose unsaved abandons it
+    states = [a.status for a in db.attempts(session_id=runner.session.id)]
+    assert states == ["done", "abandoned"]
