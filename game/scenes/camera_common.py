@@ -618,16 +618,6 @@ _register_icons()
 
 
 # --- the mode tiles ---------------------------------------------------------------------------
-def mode_allowed(app, mode: str) -> bool:
-    runner = therapist_session(app)
-    if runner is None:
-        return True
-    try:
-        return mode in tuple(runner.config.modes)
-    except (AttributeError, TypeError):
-        return True
-
-
 def _mimic(app):
     from game.scenes.mimic import PhotoCaptureScene
 
@@ -650,8 +640,7 @@ def register_modes() -> None:
             "face",
             N_("Mimic your picture"),
             _mimic,
-            lambda app: mode_allowed(app, "mimic"),
-            theme.PEACH_SOFT,
+            color=theme.PEACH_SOFT,
         )
     )
     register_mode(
@@ -660,8 +649,7 @@ def register_modes() -> None:
             "camera",
             N_("Mirror"),
             _mirror,
-            lambda app: mode_allowed(app, "mirror"),
-            theme.ACCENT_SOFT,
+            color=theme.ACCENT_SOFT,
         )
     )
 

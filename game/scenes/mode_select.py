@@ -42,6 +42,17 @@ MODES: list[ModeEntry] = [
 ]
 
 
+def session_allows(app, mode_id: str) -> bool:
+    """False for a mode the running therapist session did not pick (no session: every mode)."""
+    runner = app.state.get("therapist_session")
+    if runner is None or getattr(runner, "ended", False):
+        return True
+    try:
+        return mode_id in tuple(runner.config.modes)
+    except (AttributeError, TypeError):
+        return True
+
+
 def register_mode(entry: ModeEntry) -> None:
     """Add (or replace, by id) a mode tile."""
     for i, m in enumerate(MODES):
@@ -60,7 +71,7 @@ class ModeSelectScene(UIScene):
         m = self.px(24)
         b = self.px(80)
         self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
-        modes = [e for e in MODES if e.available(self.app)]
+        modes = [e for e in MODES if e.available(self.app) and session_allows(self.app, e.id)]
         n = max(1, len(modes))
         side = int(min((w - 2 * m - (n - 1) * m) / n, h * 0.55, 360))
         x0 = w // 2 - (n * side + (n - 1) * m) // 2

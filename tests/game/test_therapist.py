@@ -371,3 +371,24 @@ def test_build_a_face_records_each_saved_pose_as_an_attempt_of_the_session(env):
     scene.back()  # leaving with that pose unsaved abandons it
     states = [a.status for a in db.attempts(session_id=runner.session.id)]
     assert states == ["done", "abandoned"]
+
+
+def test_mode_select_shows_only_the_modes_the_session_picked(env):
+    from game.scenes.mode_select import ModeSelectScene
+    from game.storage.models import SessionConfig
+    from game.storage.session import SessionRunner
+
+    app, db = env, env.storage
+    child = db.create_child("Tiago", now=app.clock())
+
+    def tiles():
+        sel = app.push(ModeSelectScene(app))
+        app.step(1 / 60)
+        names = {w.name for w in sel.ui.widgets if str(getattr(w, "name", "")).startswith("mode_")}
+        app.pop()
+        return names
+
+    assert {"mode_build", "mode_mimic", "mode_mirror"} <= tiles()  # no session: every mode
+    config = SessionConfig(modes=("build", "mirror"))
+    app.state["therapist_session"] = SessionRunner.start(db, child, config, None, app.clock)
+    assert tiles() == {"mode_build", "mode_mirror"}
