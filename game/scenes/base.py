@@ -40,6 +40,10 @@ class UIScene(Scene):
         self.ui.add(b)
         return b
 
+    def back_button(self, margin: int, side: int) -> Button:
+        """The back arrow every page has in its top-left corner."""
+        return self.button(pygame.Rect(margin, margin, side, side), "back", self.back, name="back")
+
     def find_button(self, name: str) -> Button:
         return next(w for w in self.ui.widgets if isinstance(w, Button) and w.name == name)
 

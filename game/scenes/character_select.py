@@ -91,7 +91,7 @@ class CharacterSelectScene(UIScene):
         w, h = self.size
         m = self.px(24)
         b = self.px(80)
-        self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
+        self.back_button(m, b)
         chars = load_characters(self.app)
         n = max(1, len(chars))
         cols = min(n, 4)

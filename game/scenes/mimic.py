@@ -332,7 +332,7 @@ class PhotoCaptureScene(UIScene):
         m = self.px(16)
         b = self.px(72)
         big = self.px(104)
-        self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
+        self.back_button(m, b)
         top = b + 2 * m
         ph = h - top - big - 3 * m
         pw = min(w - 2 * m, ph * 4 // 3)
@@ -574,7 +574,7 @@ class PhotoPickerScene(UIScene):
         w, h = self.size
         m = self.px(16)
         b = self.px(72)
-        self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
+        self.back_button(m, b)
         top = b + 2 * m
         gw = w - 2 * (b + 2 * m)
         gh = h - top - m

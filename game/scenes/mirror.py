@@ -197,7 +197,7 @@ class MirrorScene(UIScene):
         m = self.px(16)
         b = self.px(72)
         bar = b + 2 * m
-        self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
+        self.back_button(m, b)
         self.sound_button = self.button(
             pygame.Rect(w - m - b, m, b, b), self._sound_icon(), self.toggle_sound, name="sound"
         )

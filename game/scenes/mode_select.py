@@ -70,7 +70,7 @@ class ModeSelectScene(UIScene):
         w, h = self.size
         m = self.px(24)
         b = self.px(80)
-        self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
+        self.back_button(m, b)
         modes = [e for e in MODES if e.available(self.app) and session_allows(self.app, e.id)]
         n = max(1, len(modes))
         side = int(min((w - 2 * m - (n - 1) * m) / n, h * 0.55, 360))

@@ -127,7 +127,7 @@ class TherapistScene(UIScene):
 
     def top_bar(self) -> None:
         m, b = self.px(20), self.px(72)
-        self.button(pygame.Rect(m, m, b, b), "back", self.back, name="back")
+        self.back_button(m, b)
 
     def heading(self) -> str:
         return self.title
