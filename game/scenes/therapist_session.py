@@ -69,7 +69,7 @@ class SessionSetupScene(TherapistScene):
                 name=f"mode_{mode}",
             )
             bt.toggled = mode in self.values["modes"]
-        flags = (("sound", "sound_on"), ("music", "film"), ("photos_allowed", "camera"))
+        flags = (("sound", "sound_on"), ("music", "music_on"), ("photos_allowed", "camera"))
         labels = {"sound": _("Sound"), "music": _("Music"), "photos_allowed": _("Photos")}
         for i, (field, ic) in enumerate(flags):
             r = pygame.Rect(w - m - (len(flags) - i) * (tb + gap) + gap, y, tb, tb)
