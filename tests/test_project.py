@@ -73,9 +73,7 @@ def test_lazy_imports_are_banned_too(path, source):
 
 
 def test_every_package_is_covered_by_the_layer_table():
-    packages = {
-        p.parent.name for p in ROOT.glob("*/__init__.py") if p.parent.name not in {"tests"}
-    }
+    packages = {p.parent.name for p in ROOT.glob("*/__init__.py") if p.parent.name not in {"tests"}}
     covered = {path.split("/")[0] for path in ALLOWED}
     assert packages == covered, f"add the new package's layer rules to ALLOWED: {packages}"
     assert "render" in {p.parent.name for p in (ROOT / "engine").glob("*/__init__.py")}
