@@ -203,6 +203,7 @@ def test_a_capture_factory_that_raises_is_no_camera():
     def broken(i):
         raise RuntimeError("driver exploded")
 
+    threads_before = set(threading.enumerate())
     cam = WebcamSource(0, capture_factory=broken, retry_s=0.02)
     try:
         assert wait_for(lambda: cam.state is SourceState.NO_CAMERA)
@@ -210,7 +211,7 @@ def test_a_capture_factory_that_raises_is_no_camera():
     finally:
         cam.close()
     assert not cam._thread.is_alive()
-    assert threading.active_count() >= 1
+    assert set(threading.enumerate()) <= threads_before  # close() leaves no thread behind
 
 
 def test_open_source_dispatches_on_the_spec(tmp_path):

@@ -174,7 +174,7 @@ def test_draw_on_face_makes_a_mesh_curve(face):
     pts = [(ar.x + x, ar.y + y - 6) for x, y in np.linspace(p[0], p[-1], 12)]
     drag(app, pts)
     curve = scene.editor.pose.curves.get("mouth_upper")
-    assert curve is not None and curve.kind in ("mesh", "billboard")
+    assert curve is not None and curve.kind == "mesh"
     assert app.event_log.events[-1]["kind"] == "curve_created"
 
 

@@ -1,4 +1,5 @@
 import json
+import logging
 
 import numpy as np
 import pytest
@@ -70,12 +71,17 @@ def test_a_torn_last_line_is_skipped(tmp_path):
     assert read_events(p) == [{"t": 1, "kind": "tap"}]
 
 
-def test_unwritable_log_never_stops_the_game(tmp_path):
+def test_unwritable_log_never_stops_the_game(tmp_path, caplog):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     log = JsonLinesEventLog(blocker / "logs" / "s.jsonl", lambda: 0.0)
-    log.record("tap")  # logged as a warning, not raised
-    log.close()
+    with caplog.at_level(logging.WARNING, logger="game.eventlog"):
+        log.record("tap")  # logged as a warning, not raised
+        log.record("tap")
+        log.close()
+    warnings = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(warnings) == 1 and "interaction log disabled" in warnings[0]  # logged once
+    assert blocker.read_text() == "x" and list(tmp_path.iterdir()) == [blocker]
 
 
 def test_memory_log_counts():

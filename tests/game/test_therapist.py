@@ -123,7 +123,7 @@ def test_full_therapist_flow(env, tmp_path):
     app.clock.t += 42.0
     build = runner.end_attempt(success=True)
     assert (build.curves_created, build.curves_modified, build.curves_deleted) == (1, 2, 1)
-    assert build.time_to_success is None or build.time_to_success == pytest.approx(42.0)
+    assert build.success and build.time_to_success == pytest.approx(42.0)
     runner.begin_attempt("mirror", "happy")
     for k, score in enumerate((40.0, 80.0, 96.0, 90.0)):
         app.clock.t += 1.0

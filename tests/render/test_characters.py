@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import content
 from tests.render.conftest import changed, posed_joints
 
-content = pytest.importorskip("content")
-IDS = list(content.shipped_ids()) if hasattr(content, "shipped_ids") else []
+IDS = list(content.shipped_ids())
 SIZE = (224, 224)
 BG = (0.9, 0.94, 0.98, 1.0)
 
-pytestmark = pytest.mark.skipif(not IDS, reason="content/ ships no characters yet")
+
+def test_content_ships_the_four_characters():
+    # "no characters" is a failure (every test below would otherwise quietly run on none)
+    assert set(IDS) == {"boy", "girl", "cat", "blu"}
 
 
 @pytest.fixture(scope="module")

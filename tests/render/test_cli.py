@@ -124,9 +124,20 @@ def test_retarget_and_contact_sheet(tmp_path, fake_content):
     assert rc == 0
     img = _png(out)
     assert img.shape[1] == 2 * 96 and img.shape[0] == 96 + 36
-    # both tiles show the same face (same character twice)
+    # each tile is exactly what `render` draws for that character and pose: the surprised
+    # face, not a blank tile, and not the neutral one
     top = 36
-    assert np.array_equal(img[top:, :96], img[top:, 96:])
+    singles = {}
+    for pose in ("surprise", "neutral"):
+        singles[pose] = tmp_path / f"{pose}.png"
+        render = ["render", "--character", "testface", "--pose", pose, "--size", "96x96"]
+        assert main([*render, "--out", str(singles[pose])]) == 0
+    surprise, neutral = _png(singles["surprise"]), _png(singles["neutral"])
+    assert np.array_equal(img[top:, :96], surprise) and np.array_equal(img[top:, 96:], surprise)
+    background = surprise[0, 0].astype(int)
+    face_pixels = (np.abs(surprise.astype(int) - background).max(axis=2) > 30).sum()
+    assert face_pixels > 0.2 * 96 * 96
+    assert (np.abs(surprise.astype(int) - neutral.astype(int)).max(axis=2) > 30).sum() > 20
     out = tmp_path / "contact.png"
     assert main(["contact-sheet", "--size", "64x64", "--out", str(out)]) == 0
     img = _png(out)
@@ -197,18 +208,11 @@ def test_animate_bad_output_name(tmp_path, fake_content, capsys):
     assert ".gif or .mp4" in capsys.readouterr().err
 
 
-def _shipped():
-    try:
-        import content
-
-        return list(content.shipped_ids())
-    except (ImportError, AttributeError):
-        return []
-
-
-@pytest.mark.skipif(not _shipped(), reason="content/ ships no characters yet")
 def test_render_and_retarget_shipped_characters_with_presets(tmp_path, capsys):
-    ids = _shipped()
+    import content
+
+    ids = list(content.shipped_ids())
+    assert ids, "content/ ships no characters"  # a regression, never a skip
     neutral, joy = tmp_path / "n.png", tmp_path / "joy.png"
     args = ["--character", ids[0], "--size", "128x128", "--samples", "0"]
     assert main(["render", *args, "--pose", "neutral", "--out", str(neutral)]) == 0

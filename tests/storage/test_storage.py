@@ -234,15 +234,17 @@ def test_delete_child_removes_everything_and_only_that(db):
     kept_before = db.child_footprint(kept)
 
     removed = db.delete_child(gone)
-    assert removed == before
+    # what _fill_child stored, counted by hand (not by child_footprint, which computed `removed`)
+    assert (removed.sessions, removed.attempts, removed.scores, removed.events) == (2, 2, 4, 6)
+    assert (removed.poses, removed.timelines, removed.photos) == (1, 1, 1)
     with pytest.raises(NotFound):
         db.child(gone)
     assert db.child_footprint(kept) == kept_before
-    for table in ("sessions", "attempts", "poses", "timelines", "photos", "events"):
-        n = db.backend.execute(f"SELECT COUNT(*) FROM {table} WHERE child_id = ?", (gone,))[0][0]
-        assert n == 0, table
-    total_scores = db.backend.execute("SELECT COUNT(*) FROM scores")[0][0]
-    assert total_scores == kept_before.scores
+    # every row left in every table is the kept child's: a foreign key that nulls child_id
+    # instead of cascading (rows no WHERE child_id = ? finds) leaves more rows than that
+    for table in ("sessions", "attempts", "scores", "poses", "timelines", "photos", "events"):
+        total = db.backend.execute(f"SELECT COUNT(*) FROM {table}")[0][0]
+        assert total == getattr(kept_before, table), table
     if db.dialect == "sqlite":
         # secure_delete + WAL checkpoint: the name is gone from the file's bytes too
         db.close()

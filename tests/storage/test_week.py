@@ -77,7 +77,13 @@ def test_a_week_for_three_children_on_two_devices(db_url, tmp_path):
         bruno = children[1]
         before = {c.id: laptop.child_footprint(c.id) for c in children}
         removed = laptop.delete_child(bruno.id)
-        assert removed == before[bruno.id] and removed.sessions == 7 and removed.events > 0
+        # Bruno played 7 sessions of 4 attempts (play_week); nothing of his is left in any table
+        assert (removed.sessions, removed.attempts) == (7, expected[bruno.id]["attempts"])
+        assert removed.scores == 7 * 2 * 5 and removed.photos == 0
+        assert removed.events > 0
+        for table in ("sessions", "attempts", "scores", "poses", "timelines", "photos", "events"):
+            total = laptop.backend.execute(f"SELECT COUNT(*) FROM {table}")[0][0]
+            assert total == sum(getattr(before[c.id], table) for c in children if c != bruno)
         assert [c.display_name for c in kiosk.children()] == ["Ana", "Carla"]
         for c in (children[0], children[2]):
             assert kiosk.child_footprint(c.id) == before[c.id]
