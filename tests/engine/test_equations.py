@@ -115,6 +115,19 @@ def test_eq_3_6_keeps_the_hit_nearest_to_j1():
     np.testing.assert_allclose(j2, [[0.0, 0.0, -0.5]], atol=1e-12)
 
 
+def test_eq_3_6_nothing_beyond_p_aux_counts():
+    # a wide slab (|x|, |y| ≤ 5, |z| ≤ 0.5); j1 = (0, 0, −3) under it, n = (0.6, 0, 0.8),
+    # offset 1: p_aux = (0.6, 0, −2.2). The ray p_aux → −n hits nothing; the line through j1
+    # meets the bottom at t = 2.5 / 0.8 = 3.125 beyond j1, past p_aux (t = 1), at x = 1.875:
+    # that hit must not count, so j2 is the nearest surface point (0, 0, −0.5)
+    slab = trimesh.creation.box(extents=(10.0, 10.0, 1.0))
+    j2 = surface.tangent_project(slab, [[0.0, 0.0, -3.0]], [[0.6, 0.0, 0.8]], 1.0)
+    np.testing.assert_allclose(j2, [[0.0, 0.0, -0.5]], atol=1e-9)
+    # with p_aux past the slab (offset 4) the same hit is on the ray: j2 = (1.875, 0, −0.5)
+    j2 = surface.tangent_project(slab, [[0.0, 0.0, -3.0]], [[0.6, 0.0, 0.8]], 4.0)
+    np.testing.assert_allclose(j2, [[1.875, 0.0, -0.5]], atol=1e-9)
+
+
 def test_eq_3_6_no_hit_keeps_nearest_surface_point():
     # j1 = (3, 0, 0.2) is beside the box (|x| ≤ 1): the vertical ray misses; nearest point is
     # on the side face x = 1: (1, 0, 0.2)

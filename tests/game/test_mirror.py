@@ -263,14 +263,16 @@ def test_screenshots(mapp, tmp_path):
 
 
 def test_every_hint_has_a_translatable_sentence():
-    """The game's extractable copy of each hint equals the analysis layer's English text."""
+    """The game's extractable copy of each hint equals the analysis layer's English text, and
+    Portuguese has its own sentence for every one (hint_text's English fallback hides neither)."""
     import itertools
 
     from analysis.features import FEATURES, MIRROR
-    from analysis.scoring import _hint
-    from game.scenes.camera_common import hint_text
+    from analysis.scoring import SMALL_CHANGE, _hint
+    from game.i18n import language, set_language
+    from game.scenes.camera_common import HINT_TEXTS, hint_text
 
-    seen = set()
+    seen, hints = set(), []
     for i, sign, amount, other in itertools.product(
         range(len(FEATURES)), (1, -1), (0.3, 0.9), (0.0, 1.0)
     ):
@@ -280,9 +282,18 @@ def test_every_hint_has_a_translatable_sentence():
             diff[MIRROR[i]] = sign * amount * other  # the other side: the same change or none
         hint = _hint(diff)
         assert hint is not None
-        assert hint_text(hint) == hint.text, hint
+        key = (hint.feature, hint.direction, hint.amount < SMALL_CHANGE, hint.side)
+        assert HINT_TEXTS.get(key) == hint.text, hint
+        hints.append(hint)
         seen.add(hint.text)
     assert len(seen) >= 60
+    was = language()
+    try:
+        set_language("pt")
+        untranslated = {h.text for h in hints if hint_text(h) == h.text}
+    finally:
+        set_language(was)
+    assert untranslated == set()
 
 
 def save_docs_screenshots(out, character: str = "girl") -> None:
