@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pygame
 
-from game import i18n
+from game import i18n, window
 from game.eventlog import EventLog, JsonLinesEventLog
 from game.i18n import _
 from game.input import CANCEL, DOWN, MOVE, UP, InputAdapter, Key, Pointer, Wheel
@@ -125,6 +125,9 @@ class App:
         wall_clock: Callable[[], float] = time.time,
         gl: str = "offscreen",
     ) -> None:
+        changed = window.prepare()  # SDL settings that must precede SDL's video (game/window.py)
+        if changed:
+            log.debug("environment set for the window: %s", ", ".join(changed))
         pygame.init()
         self.kiosk = kiosk
         self.fullscreen = fullscreen or kiosk
@@ -153,6 +156,8 @@ class App:
         self._accum = 0.0
         self._corner: dict[str, tuple[float, float, float]] = {}  # pointer -> (x, y, t_down)
         self._gl_context = None
+        self.gl_losses = 0
+        self.visible = True  # False while the window is minimised or hidden: nothing is drawn
         self._views: dict = {}
         self.state: dict = {"character": self.settings.character}
         self.event_log.record("session_start", size=list(self.size), kiosk=kiosk)
@@ -160,26 +165,38 @@ class App:
     # --- window -----------------------------------------------------------------------------
     def _open_window(self, size) -> pygame.Surface:
         pygame.display.set_caption(_("Build a Face"))
-        flags = pygame.RESIZABLE  # the layouts adapt to any size from 1024×768 up
-        if self.fullscreen:
-            flags = pygame.FULLSCREEN
-            size = (0, 0)
-        screen = pygame.display.set_mode(size, flags)
-        if self.kiosk:
-            pygame.mouse.set_visible(True)
-        return screen
+        # resizable (the layouts adapt to any size from 1024×768 up); never an OpenGL window
+        return window.open_window(size, self.fullscreen, self.kiosk)
 
-    def resize(self, size: tuple[int, int]) -> None:
-        if not self.fullscreen:
+    def resize(self, size: tuple[int, int] | None = None) -> None:
+        """Follow the window's size (after SDL resized it) or set it (``size``)."""
+        self.screen = window.current_surface(self.screen)
+        if size is not None and not self.fullscreen and self.screen.get_size() != tuple(size):
             self.screen = pygame.display.set_mode(size, pygame.RESIZABLE)
+        if self.screen.get_size() == self.size:
+            return
         self.size = self.screen.get_size()
         self.input.size = self.size
+        self.event_log.record("window", size=list(self.size))
         for s in self.scenes:
             s.layout(self.size)
 
+    def toggle_fullscreen(self) -> None:
+        """F11 outside the kiosk: fullscreen on/off, the layouts follow the new size."""
+        try:
+            pygame.display.toggle_fullscreen()
+        except pygame.error as exc:  # some window systems refuse: stay as we are
+            log.warning("fullscreen switch refused: %s", exc)
+            return
+        self.fullscreen = not self.fullscreen
+        self.resize()
+
     # --- the GL context shared by every avatar view ----------------------------------------
     def gl_context(self):
-        """The offscreen moderngl context (made once), or None when GL is unavailable."""
+        """The offscreen moderngl context (made once), or None when GL is unavailable.
+
+        The one GL context of the process, current on the main thread from here on; the
+        window never uses GL (game/window.py), so nothing else makes a context current."""
         if self._gl_context is None and self.gl_mode != "none":
             try:
                 from engine.render import create_offscreen_context
@@ -189,6 +206,23 @@ class App:
                 log.warning("3D renderer unavailable, using the simple preview: %s", exc)
                 self.gl_mode = "none"
         return self._gl_context
+
+    def gl_lost(self, exc: BaseException, ctx=None) -> None:
+        """A GL call on ``ctx`` failed (a lost or broken context): drop it so the next
+        :meth:`gl_context` makes a new one; after three losses the simple preview stays.
+        A failure on an older context than the current one changes nothing."""
+        if ctx is not None and ctx is not self._gl_context:
+            return
+        self.gl_losses += 1
+        log.warning("GL context lost (%d): %s", self.gl_losses, exc)
+        ctx, self._gl_context = self._gl_context, None
+        if ctx is not None:
+            try:
+                ctx.release()
+            except Exception as err:  # a dead context may refuse even that
+                log.debug("releasing the lost context: %s", err)
+        if self.gl_losses >= 3:
+            self.gl_mode = "none"
 
     # --- scene stack ---------------------------------------------------------------------------
     @property
@@ -301,8 +335,14 @@ class App:
             else:
                 self.running = False
             return
-        if ev.type == pygame.VIDEORESIZE and not self.fullscreen:
-            self.resize((ev.w, ev.h))
+        what = window.window_flags_event(ev)
+        if what == "resized":  # a VIDEORESIZE says the size (tests send one of their own)
+            self.resize((ev.w, ev.h) if ev.type == pygame.VIDEORESIZE else None)
+            return
+        if what is not None:
+            self.visible = what == "shown"
+            if what == "shown":
+                self.resize()  # a restored window may come back at another size
             return
         for item in self.input.translate(ev, self.time):
             self.dispatch(item)
@@ -337,7 +377,7 @@ class App:
                     self.running = False
                 return
             if item.key == pygame.K_F11 and not self.kiosk:
-                pygame.display.toggle_fullscreen()
+                self.toggle_fullscreen()
                 return
             if top is not None:
                 top.key(item)
@@ -460,8 +500,9 @@ class App:
         while self.running and self.scenes:
             now = time.perf_counter()
             dt, last = now - last, now
-            self.step(min(dt, 0.25), pygame.event.get())
-            pygame.display.flip()
+            self.step(min(dt, 0.25), pygame.event.get(), draw=self.visible)
+            if self.visible:
+                pygame.display.flip()
             if self.frames == 1 and on_first_frame is not None:
                 on_first_frame()
             if max_frames is not None and self.frames >= max_frames:

@@ -163,6 +163,19 @@ class AvatarView:
         self._key = None
 
     # --- pixels -----------------------------------------------------------------------------
+    def _gl_safe(self, method: str, *args, **kwargs):
+        """``self._renderer.method(...)``; when a GL call fails (a lost context) the App makes
+        a new context and this view a new renderer (or the simple preview), then it retries."""
+        try:
+            return getattr(self._renderer, method)(*args, **kwargs)
+        except Exception as exc:  # moderngl.Error, or anything a dying driver raises
+            if self.backend != "gl" or self.app is None:
+                raise
+            self.app.gl_lost(exc, getattr(self._renderer, "ctx", None))
+            self._make_renderer()
+            self._key = None
+            return getattr(self._renderer, method)(*args, **kwargs)
+
     def surface(self, joints: np.ndarray, highlight: str | None = None) -> pygame.Surface:
         """The avatar image for ``joints`` (J, 3) (cached while nothing changes)."""
         joints = np.asarray(joints, np.float64)
@@ -175,8 +188,8 @@ class AvatarView:
             id(self.character),
         )
         if key != self._key or self._surface is None:
-            img = self._renderer.render(
-                joints, self.camera, highlight=highlight, background=(0, 0, 0, 0)
+            img = self._gl_safe(
+                "render", joints, self.camera, highlight=highlight, background=(0, 0, 0, 0)
             )
             self._surface = rgba_to_surface(img)
             self._key = key
@@ -185,7 +198,8 @@ class AvatarView:
 
     def image(self, joints, highlight=None) -> np.ndarray:
         """(h, w, 4) uint8 RGBA of the current view (tests compare pixels with this)."""
-        return self._renderer.render(
+        return self._gl_safe(
+            "render",
             np.asarray(joints, np.float64),
             self.camera,
             highlight=highlight,
@@ -206,8 +220,10 @@ class AvatarView:
         head with a small margin (``crop``), so small thumbnails stay crisp and big."""
         w, h = int(size[0]), int(size[1])
         if not crop:
-            return rgba_to_surface(self._renderer.thumbnail(np.asarray(joints, np.float64), (w, h)))
-        img = self._renderer.thumbnail(np.asarray(joints, np.float64), (2 * w, 2 * h))
+            return rgba_to_surface(
+                self._gl_safe("thumbnail", np.asarray(joints, np.float64), (w, h))
+            )
+        img = self._gl_safe("thumbnail", np.asarray(joints, np.float64), (2 * w, 2 * h))
         return rgba_to_surface(crop_to_content(img, w / h))
 
 
