@@ -46,7 +46,7 @@ KINDS = (
     "kiosk_unlock",
     "kiosk_locked_attempt",
     "idle_reset",
-    # the mimic and mirror modes (game/scenes/camera_common.py)
+    # the mimic and mirror modes (game/camera/attempts.py)
     "attempt_start",
     "attempt_score",
     "attempt_success",

@@ -12,7 +12,7 @@
   kind card (the camera reconnects on its own); the photo mode stays one tap away.
 
 Attempts (target, scores over time, time to success) go through ``app.event_log``
-(camera_common.AttemptLog)."""
+(game.camera.attempts.AttemptLog)."""
 
 from __future__ import annotations
 
@@ -23,100 +23,26 @@ import numpy as np
 import pygame
 
 from game.avatar_view import AvatarView
+from game.camera.attempts import PRESET_EMOTION, AttemptLog, match_threshold
+from game.camera.calibration import CalibrationStep
+from game.camera.match import HoldMatch, avatar_features, preset_poses
+from game.camera.source import make_analyzer, open_camera, source_ok
+from game.camera.targets import default_targets
+from game.camera.texts import camera_message, face_message, hint_text
+from game.camera.worker import AnalysisWorker
 from game.i18n import _
 from game.input import Pointer
 from game.scenes.base import UIScene
-from game.scenes.camera_common import (
-    HOLD_S,
-    PRESET_EMOTION,
-    AnalysisWorker,
-    AttemptLog,
-    camera_message,
-    draw_card,
-    draw_wrapped,
-    face_message,
-    frame_surface,
-    hint_text,
-    make_analyzer,
-    match_threshold,
-    open_camera,
-    source_ok,
-    therapist_session,
-)
 from game.scenes.character_select import load_characters
 from game.scenes.face_editor import fit_pose
 from game.widgets import theme
+from game.widgets.camera_view import draw_card, draw_wrapped, frame_surface
 from game.widgets.icons import icon
 from game.widgets.meter import Meter
 
 log = logging.getLogger(__name__)
 
-PRESET_ORDER = ("joy", "sadness", "anger", "surprise", "fear", "disgust", "neutral")
-CALIBRATION_FRAMES = 30
 CELEBRATE_S = 3.0
-HOLD_DECAY = 2.0  # below the match, the held time drains at this rate (not reset at once)
-
-
-MAX_TIMELINE_TARGETS = 4
-
-
-def saved_timeline_poses(app) -> list:
-    """The poses of the newest ``<data dir>/timelines/*.json`` (Build-a-Face's save button);
-    [] when there is none or it cannot be read."""
-    from engine.timeline import load_timeline
-
-    folder = app.data_dir / "timelines"
-    try:
-        files = sorted(folder.glob("*.json"), key=lambda p: (p.stat().st_mtime, p.name))
-    except OSError:
-        return []
-    for path in reversed(files):
-        try:
-            return [k.pose for k in load_timeline(path).keys]
-        except (OSError, ValueError) as exc:  # a bad file is skipped, never a crash
-            log.info("timeline %s not used: %s", path.name, exc)
-    return []
-
-
-def default_targets(app) -> list[tuple[str, object]]:
-    """(name, Pose) to copy: the Build-a-Face timeline's poses (open below, or the one it kept
-    when the child went back to the menus; else the newest saved timeline), then the presets (the session's emotions when a therapist started one)."""
-    out: list[tuple[str, object]] = []
-    try:
-        from game.scenes.build_a_face import BuildAFaceScene
-
-        face = app.find(BuildAFaceScene)
-    except ImportError:
-        face = None
-    left = app.state.get("face") or {}  # the timeline Build-a-Face keeps when the child leaves
-    keys = getattr(face, "keys", []) if face is not None else left.get("keys", [])
-    if keys:
-        for i, k in enumerate(keys[:MAX_TIMELINE_TARGETS]):
-            out.append((f"timeline:{i + 1}", k.pose))
-    else:  # the newest timeline the child saved in Build-a-Face
-        for i, pose in enumerate(saved_timeline_poses(app)[:MAX_TIMELINE_TARGETS]):
-            out.append((f"timeline:{i + 1}", pose))
-    try:
-        names = list(app.provider.presets())
-    except Exception as exc:  # no content: only timeline poses
-        log.info("no presets: %s", exc)
-        names = []
-    runner = therapist_session(app)
-    wanted = None
-    if runner is not None:
-        emotions = set(getattr(runner.config, "emotions", ()))
-        wanted = {p for p, e in PRESET_EMOTION.items() if e in emotions}
-    ordered = [n for n in PRESET_ORDER if n in names] + [n for n in names if n not in PRESET_ORDER]
-    for name in ordered:
-        if name == "neutral" and wanted is None:
-            continue
-        if wanted is not None and name not in wanted:
-            continue
-        try:
-            out.append((name, app.provider.preset(name)))
-        except Exception as exc:
-            log.info("preset %s unavailable: %s", name, exc)
-    return out
 
 
 class MirrorScene(UIScene):
@@ -140,7 +66,7 @@ class MirrorScene(UIScene):
         self.character = self.chars.get(cid) if cid else None
         self.targets = list(targets) if targets is not None else default_targets(app)
         self.index = 0
-        self.threshold = match_threshold(app) if threshold is None else float(threshold)
+        self.match = HoldMatch(match_threshold(app) if threshold is None else threshold)
         self.view = AvatarView(app, self.character, (512, 512)) if self.character else None
         self.features = self._avatar_features(app)
         self.calibrate = calibrate
@@ -149,10 +75,7 @@ class MirrorScene(UIScene):
             analyzer_factory or (lambda: make_analyzer(mirrored=True)),
             threaded=threaded,
         )
-        if calibrate:
-            self.worker.control(lambda a: a.start_calibration(CALIBRATION_FRAMES))
-        self.calibrated = not calibrate
-        self.hold = 0.0
+        self.calibration = CalibrationStep(app, self.worker, "mirror", enabled=calibrate)
         self.celebrate = 0.0
         self.stars: list[list[float]] = []  # [x, y, speed, phase, size]
         self.attempt: AttemptLog | None = None
@@ -177,18 +100,19 @@ class MirrorScene(UIScene):
     def _avatar_features(self, app):
         if self.character is None:
             return None
-        from analysis.avatar import AvatarFeatures
+        return avatar_features(self.character, preset_poses(app))
 
-        try:
-            presets = {n: app.provider.preset(n) for n in app.provider.presets()}
-        except Exception as exc:
-            log.info("no presets for the avatar's range: %s", exc)
-            presets = {}
-        try:
-            return AvatarFeatures(self.character, presets)
-        except (ValueError, KeyError, IndexError) as exc:
-            log.warning("%s cannot be measured (%s)", self.character.id, exc)
-            return None
+    @property
+    def calibrated(self) -> bool:
+        return self.calibration.done
+
+    @property
+    def threshold(self) -> float:
+        return self.match.threshold
+
+    @threshold.setter
+    def threshold(self, value: float) -> None:
+        self.match.threshold = float(value)
 
     # --- layout ---------------------------------------------------------------------------
     def build(self) -> None:
@@ -320,14 +244,14 @@ class MirrorScene(UIScene):
         self.attempt = AttemptLog(self.app, "mirror", name, PRESET_EMOTION.get(name)).begin(
             self.app.time
         )
-        self.hold = 0.0
+        self.match.reset()
         self.celebrate = 0.0
         self.stars = []
         self._sync()
 
     def play_with_photo(self) -> None:
         """No camera: Mimic your picture from a photo file instead."""
-        from game.scenes.mimic import PhotoCaptureScene
+        from game.scenes.photo_capture import PhotoCaptureScene
 
         self.close()
         self.app.replace(PhotoCaptureScene(self.app, threaded=self.worker.threaded))
@@ -336,12 +260,7 @@ class MirrorScene(UIScene):
         self.select(self.index + 1)
 
     def skip_calibration(self) -> None:
-        def stop(a):
-            a._calibration = None  # the prior neutral stays
-
-        self.worker.control(stop)
-        self.calibrated = True
-        self.app.event_log.record("calibration_skipped", mode="mirror")
+        self.calibration.skip()  # the prior neutral stays
         self._sync()
 
     def _end_attempt(self, status: str) -> None:
@@ -418,14 +337,9 @@ class MirrorScene(UIScene):
         self._sync()
 
     def _on_result(self, result) -> None:
-        if not self.calibrated:
-            if result.calibration is None and result.gate.value == "ok":
-                self.calibrated = True
-                self.app.event_log.record("calibrated", mode="mirror", frames=CALIBRATION_FRAMES)
-                self.app.sounds.play("soft")
-            else:
-                self.score = None
-                return
+        if not self.calibration.done and not self.calibration.observe(result):
+            self.score = None
+            return
         if result.gate.value != "ok" or result.score is None:
             self.score = None
             return
@@ -434,20 +348,11 @@ class MirrorScene(UIScene):
             self.attempt.score(self.app.time, result.score)
 
     def _hold(self, dt: float) -> None:
-        good = (
-            self.score is not None
-            and self.result is not None
-            and self.result.gate.value == "ok"
-            and self.score.overall >= self.threshold
-        )
-        if good:
-            self.hold += dt
-        elif self.result is not None and self.result.gate.value == "ok":
-            self.hold = max(0.0, self.hold - HOLD_DECAY * dt)  # a brief wobble is forgiven
-        else:
-            self.hold = 0.0
+        face_ok = self.result is not None and self.result.gate.value == "ok"
+        overall = None if self.score is None else self.score.overall
+        reached = self.match.update(dt, overall, face_ok)
         done = self.attempt is not None and self.attempt.time_to_success is not None
-        if good and not done and self.hold >= HOLD_S and self.attempt is not None:
+        if reached and not done and self.attempt is not None:
             self.attempt.score(self.app.time, self.score, force=True)
             self.attempt.success(self.app.time)
             self.attempt.end(self.app.time)
@@ -576,7 +481,7 @@ class MirrorScene(UIScene):
         )
         draw_wrapped(surface, self.status_text(), text_rect, hr.centery, self.s, 32)
         if stage == "calibrate" and self.result is not None:
-            prog = self.result.calibration or 0.0
+            prog = self.calibration.progress(self.result)
             bar = pygame.Rect(text_rect.x, hr.bottom - self.px(16), text_rect.w, self.px(8))
             theme.rounded(surface, bar, (222, 232, 230), 4)
             if prog > 0:

@@ -94,4 +94,4 @@ class ModeSelectScene(UIScene):
 
 
 # The camera modes (mimic your picture, mirror) register their tiles on import.
-import game.scenes.camera_common  # noqa: E402, F401
+import game.scenes.camera_modes  # noqa: E402, F401

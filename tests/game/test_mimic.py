@@ -140,8 +140,9 @@ def steps(app, seconds, dt=DT):
 
 def take_photo(app):
     """Mode select -> mimic tile -> 3-2-1 -> use the photo; returns the MimicScene."""
-    from game.scenes.mimic import MimicScene, PhotoCaptureScene
+    from game.scenes.mimic import MimicScene
     from game.scenes.mode_select import ModeSelectScene
+    from game.scenes.photo_capture import PhotoCaptureScene
 
     sel = app.push(ModeSelectScene(app))
     app.step(DT)
@@ -194,7 +195,7 @@ def test_countdown_photo_becomes_the_panel_background(mapp):
     # aligned: brows on the brow canvases, mouth on the mouth canvases, eyes level, and the
     # photo shown like the mirror the child saw (the subject's right eye on the right)
     from engine.character import SEMANTIC_POINTS
-    from game.scenes.mimic import alignment, shown_points
+    from game.camera.photo_panel import alignment, shown_points
 
     rig = scene.editor.rig
     m = alignment(photo, rig, (400, 400))
@@ -262,7 +263,9 @@ def test_a_good_match_is_logged_with_its_time(mapp):
 def test_no_camera_a_photo_file_is_chosen(make_app, tmp_path, monkeypatch):
     import cv2
 
-    from game.scenes.mimic import MimicScene, PhotoCaptureScene, PhotoPickerScene
+    from game.scenes.mimic import MimicScene
+    from game.scenes.photo_capture import PhotoCaptureScene
+    from game.scenes.photo_picker import PhotoPickerScene
 
     photos = tmp_path / "photos"
     photos.mkdir()
@@ -290,8 +293,8 @@ def test_no_camera_a_photo_file_is_chosen(make_app, tmp_path, monkeypatch):
 
 
 def test_camera_unplugged_mid_countdown_and_back(make_app):
-    from game.scenes.camera_common import camera_message
-    from game.scenes.mimic import PhotoCaptureScene
+    from game.camera.texts import camera_message
+    from game.scenes.photo_capture import PhotoCaptureScene
 
     app = make_app(provider=MeasuredProvider())
     src = FlakySource(astronaut_bgr())
@@ -316,7 +319,7 @@ def test_camera_unplugged_mid_countdown_and_back(make_app):
 def test_photo_without_a_face_is_kind(make_app, tmp_path):
     import cv2
 
-    from game.scenes.mimic import PhotoCaptureScene
+    from game.scenes.photo_capture import PhotoCaptureScene
 
     app = make_app(provider=MeasuredProvider())
     wall = np.full((480, 640, 3), 200, np.uint8)
@@ -423,7 +426,8 @@ def test_a_calm_face_first_calibrates_the_photo(mapp):
     """With the calibration the photo is measured against the child's own calm face: here the
     calm face is the very smile that is then photographed, so the photo reads as neutral and
     the unposed avatar matches it (without calibration it does not: see the tests above)."""
-    from game.scenes.mimic import MimicScene, PhotoCaptureScene
+    from game.scenes.mimic import MimicScene
+    from game.scenes.photo_capture import PhotoCaptureScene
 
     cap = mapp.push(PhotoCaptureScene(mapp, threaded=False))
     steps(mapp, 0.3)

@@ -83,7 +83,7 @@ def test_no_face_is_a_kind_prompt_never_a_low_score(mapp):
 
 def test_a_turned_head_asks_to_look_at_the_camera(mapp):
     from analysis.pipeline import Analyzer, GateLimits
-    from game.scenes.camera_common import shared_tracker
+    from game.camera.source import shared_tracker
 
     def strict():  # the astronaut's head is a few degrees off frontal: beyond these limits
         return Analyzer(tracker=shared_tracker(), limits=GateLimits(0.5, 0.5, 0.5))
@@ -151,8 +151,8 @@ def test_calibration_can_be_skipped(mapp):
 
 
 def test_timeline_poses_are_targets(mapp):
+    from game.camera.targets import default_targets
     from game.scenes.build_a_face import BuildAFaceScene
-    from game.scenes.mirror import default_targets
 
     face = mapp.push(BuildAFaceScene(mapp))
     mapp.step(DT)
@@ -163,8 +163,8 @@ def test_timeline_poses_are_targets(mapp):
 
 
 def test_the_timeline_build_a_face_kept_gives_targets(mapp):
+    from game.camera.targets import default_targets
     from game.scenes.build_a_face import BuildAFaceScene
-    from game.scenes.mirror import default_targets
 
     face = mapp.push(BuildAFaceScene(mapp))
     mapp.step(DT)
@@ -179,7 +179,7 @@ def test_the_timeline_build_a_face_kept_gives_targets(mapp):
 
 def test_the_newest_saved_timeline_gives_targets(mapp):
     from engine.timeline import Timeline, save_timeline
-    from game.scenes.mirror import default_targets
+    from game.camera.targets import default_targets
 
     provider = mapp.provider
     folder = mapp.data_dir / "timelines"
@@ -198,7 +198,7 @@ def test_the_newest_saved_timeline_gives_targets(mapp):
 
 
 def test_session_emotions_and_difficulty(mapp):
-    from game.scenes.mirror import default_targets
+    from game.camera.targets import default_targets
     from tests.game.test_mimic import FakeRunner
 
     runner = FakeRunner(False)  # emotions happy, sad, angry, surprised; difficulty 55
@@ -216,7 +216,8 @@ def test_threaded_worker_keeps_the_ui_free():
     """The real path: analysis on its own thread; the UI only reads the newest result."""
     import time
 
-    from game.scenes.camera_common import AnalysisWorker, make_analyzer
+    from game.camera.source import make_analyzer
+    from game.camera.worker import AnalysisWorker
 
     frames = [astronaut_bgr()] * 5
     worker = AnalysisWorker(ArraySource(frames, loop=True), make_analyzer, max_fps=30)
@@ -269,8 +270,8 @@ def test_every_hint_has_a_translatable_sentence():
 
     from analysis.features import FEATURES, MIRROR
     from analysis.scoring import SMALL_CHANGE, _hint
+    from game.camera.texts import HINT_TEXTS, hint_text
     from game.i18n import language, set_language
-    from game.scenes.camera_common import HINT_TEXTS, hint_text
 
     seen, hints = set(), []
     for i, sign, amount, other in itertools.product(
@@ -309,8 +310,8 @@ def save_docs_screenshots(out, character: str = "girl") -> None:
     from game.app import App
     from game.cli.play import canvas_stroke_points
     from game.eventlog import MemoryEventLog
-    from game.scenes.mimic import PhotoCaptureScene
     from game.scenes.mirror import MirrorScene
+    from game.scenes.photo_capture import PhotoCaptureScene
     from tests.game.helpers import drag
     from tests.game.test_mimic import take_photo
 
@@ -385,8 +386,8 @@ def measure_frame_time(threaded: bool = True, frames: int = 600, character: str 
     os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
     os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
     from game.app import App
+    from game.camera.source import shared_tracker
     from game.eventlog import MemoryEventLog
-    from game.scenes.camera_common import shared_tracker
     from game.scenes.mirror import MirrorScene
 
     shared_tracker()  # loading the model (seconds) is not a frame

@@ -1,0 +1,93 @@
+"""The meter/scoring controller of the camera modes: how the avatar's features are measured,
+how a photo is scored against the avatar on screen, and "hold a match" in Mirror."""
+
+from __future__ import annotations
+
+import logging
+
+log = logging.getLogger(__name__)
+
+HOLD_S = 1.0  # mirror: hold a match this long to celebrate
+HOLD_DECAY = 2.0  # below the match, the held time drains at this rate (not reset at once)
+
+
+def avatar_features(character, presets: dict):
+    """The analysis layer's AvatarFeatures of ``character`` (its range from ``presets``), or
+    None when the character cannot be measured."""
+    from analysis.avatar import AvatarFeatures
+
+    try:
+        return AvatarFeatures(character, presets)
+    except (ValueError, KeyError, IndexError) as exc:
+        log.warning("%s cannot be measured (%s)", character.id, exc)
+        return None
+
+
+def preset_poses(app) -> dict:
+    """Every preset pose of the app's content by name ({} without content)."""
+    try:
+        return {n: app.provider.preset(n) for n in app.provider.presets()}
+    except Exception as exc:  # no content: nothing to compare with
+        log.info("no presets: %s", exc)
+        return {}
+
+
+def measure_photo(features, photo, joints):
+    """The Score of the avatar posed with ``joints`` against ``photo`` (None without a face in
+    the photo or a measurable character)."""
+    from analysis.scoring import compare
+
+    if features is None or not photo.has_face:
+        return None
+    avatar = features.relative_joints(joints)
+    return compare(avatar, photo.relative, photo.mirrored)
+
+
+def closest_emotion(photo, features, presets: dict) -> str | None:
+    """The preset pose whose avatar features are closest to the photo's (its emotion name)."""
+    from analysis.scoring import compare
+
+    if features is None or not photo.has_face or not presets:
+        return None
+    best, best_s = None, -1.0
+    for name, pose in presets.items():
+        try:
+            s = compare(features.target(pose).relative, photo.relative, photo.mirrored).overall
+        except (ValueError, KeyError) as exc:
+            log.info("preset %s not compared: %s", name, exc)
+            continue
+        if s > best_s:
+            best, best_s = name, s
+    return best
+
+
+class HoldMatch:
+    """Mirror's "hold a match for a second": ``update(dt, overall, face_ok)`` is True while the
+    score has stayed at or above ``threshold`` for ``hold_s``. A brief dip below the threshold
+    drains the held time at ``decay`` times the rate (a camera wobble is forgiven); losing the
+    face resets it."""
+
+    def __init__(self, threshold: float, hold_s: float = HOLD_S, decay: float = HOLD_DECAY):
+        self.threshold = float(threshold)
+        self.hold_s = hold_s
+        self.decay = decay
+        self.held = 0.0
+
+    def reset(self) -> None:
+        self.held = 0.0
+
+    def good(self, overall: float | None, face_ok: bool) -> bool:
+        return face_ok and overall is not None and overall >= self.threshold
+
+    def update(self, dt: float, overall: float | None, face_ok: bool) -> bool:
+        if self.good(overall, face_ok):
+            self.held += dt
+        elif face_ok:
+            self.held = max(0.0, self.held - self.decay * dt)
+        else:
+            self.held = 0.0
+        return self.good(overall, face_ok) and self.held >= self.hold_s
+
+    @property
+    def progress(self) -> float:
+        return min(1.0, self.held / self.hold_s) if self.hold_s > 0 else 1.0

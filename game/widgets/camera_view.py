@@ -1,0 +1,78 @@
+"""Drawing for the camera modes: a camera frame as a (mirrored) Surface, a kind card with an
+icon, wrapped centred text, and the photo icon (registered in game.widgets.icons on import)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pygame
+
+
+def frame_surface(frame: np.ndarray, size: tuple[int, int], mirrored: bool) -> pygame.Surface:
+    """A BGR frame (H, W, 3) as a Surface filling ``size`` (centre crop), flipped when
+    ``mirrored`` (a mirror view of the child)."""
+    import cv2
+
+    w, h = int(size[0]), int(size[1])
+    fh, fw = frame.shape[:2]
+    scale = max(w / fw, h / fh)
+    cw, ch = min(fw, int(round(w / scale))), min(fh, int(round(h / scale)))
+    x0, y0 = (fw - cw) // 2, (fh - ch) // 2
+    crop = frame[y0 : y0 + ch, x0 : x0 + cw]
+    img = cv2.resize(crop, (w, h), interpolation=cv2.INTER_AREA)
+    if mirrored:
+        img = img[:, ::-1]
+    rgb = np.ascontiguousarray(img[..., ::-1])
+    return pygame.image.frombuffer(rgb.tobytes(), (w, h), "RGB").copy()
+
+
+def draw_card(surface, rect, message: str, icon_name: str = "camera", s: float = 1.0) -> None:
+    """A calm rounded card with an icon and a kind message (no camera, no face...)."""
+    from game.widgets import theme
+    from game.widgets.icons import icon
+
+    rect = pygame.Rect(rect)
+    theme.rounded(surface, rect, theme.PANEL, int(22 * s), border=2, shadow=True)
+    isz = int(min(rect.h * 0.4, 96 * s))
+    img = icon(icon_name, isz, theme.ACCENT)
+    surface.blit(img, img.get_rect(center=(rect.centerx, rect.y + rect.h * 0.38)))
+    draw_wrapped(surface, message, rect.inflate(-int(32 * s), 0), rect.y + rect.h * 0.72, s)
+
+
+def draw_wrapped(surface, message: str, rect, cy: float, s: float = 1.0, size: int = 30) -> None:
+    """``message`` in up to three centred lines inside ``rect``'s width, centred on ``cy``."""
+    from game.widgets import theme
+
+    size = int(size * s)
+    f = theme.font(size)
+    words, lines, cur = message.split(), [], ""
+    for word in words:
+        test = f"{cur} {word}".strip()
+        if f.size(test)[0] <= rect.w or not cur:
+            cur = test
+        else:
+            lines.append(cur)
+            cur = word
+    if cur:
+        lines.append(cur)
+    lh = int(size * 0.95)
+    y0 = cy - (len(lines) - 1) * lh / 2
+    for i, line in enumerate(lines[:3]):
+        theme.text(surface, line, (rect.centerx, y0 + i * lh), size, theme.INK)
+
+
+# --- an icon the modes need (drawn in code, like game.widgets.icons) ---------------------------
+def _draw_photo(g, s, c) -> None:
+    w = max(2, int(s * 0.07))
+    pygame.draw.rect(g, c, (s * 0.14, s * 0.2, s * 0.72, s * 0.6), w, border_radius=int(s * 0.08))
+    pygame.draw.circle(g, c, (s * 0.66, s * 0.38), s * 0.07)
+    pygame.draw.polygon(g, c, [(s * 0.2, s * 0.74), (s * 0.42, s * 0.46), (s * 0.58, s * 0.64),
+                               (s * 0.66, s * 0.56), (s * 0.8, s * 0.74)])  # fmt: skip
+
+
+def _register_icons() -> None:
+    from game.widgets import icons
+
+    icons._DRAW.setdefault("photo", _draw_photo)  # the icon registry (game/widgets/icons.py)
+
+
+_register_icons()
