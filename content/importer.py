@@ -10,6 +10,7 @@ its regions and gets no presets (the notes say so)."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -26,7 +27,7 @@ from content.package import (
     load_mesh_file,
     load_package,
 )
-from engine.character import SEMANTIC_POINTS
+from engine.character import PART_ID, PARTS, SEMANTIC_POINTS
 from engine.files import FileFormatError, dump_json, load_json, require
 from engine.rig import Region
 
@@ -127,6 +128,39 @@ def _regions(setup, path, layout, joints, height) -> list[dict]:
     return regions
 
 
+def _parts(setup: dict, setup_path: Path, n_vertices: int) -> str | list[str] | None:
+    """The setup's ``parts``: one part name, a list of one name per vertex, or the name of a
+    JSON file holding that list (a relative path is relative to the setup file). Checked here,
+    before anything is written, so a bad parts file leaves no half-made package."""
+    if "parts" not in setup:
+        return None
+    raw = setup["parts"]
+    if isinstance(raw, str) and raw.endswith(".json"):
+        file = Path(raw).expanduser()
+        file = file if file.is_absolute() else setup_path.parent / file
+        try:
+            raw = json.loads(file.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise FileFormatError(
+                setup_path, "parts", f"a readable JSON list of part names ({exc})"
+            ) from None
+    if isinstance(raw, str):
+        if raw not in PART_ID:
+            raise FileFormatError(setup_path, "parts", f"a part name ({', '.join(PARTS)})")
+        return raw
+    if not isinstance(raw, list) or len(raw) != n_vertices:
+        got = f"{len(raw)} entries" if isinstance(raw, list) else type(raw).__name__
+        raise FileFormatError(
+            setup_path, "parts", f"one part name, or a list of {n_vertices} part names ({got})"
+        )
+    unknown = sorted({str(p) for p in raw if p not in PART_ID})
+    if unknown:
+        raise FileFormatError(
+            setup_path, "parts", f"part names ({', '.join(PARTS)}), not {', '.join(unknown)}"
+        )
+    return list(raw)
+
+
 def import_mesh(mesh_path, setup_path, out_dir, force: bool = False) -> tuple[Path, list[str]]:
     """Validate and write a character package; returns (folder, notes for the user)."""
     setup_path = Path(setup_path)
@@ -139,6 +173,7 @@ def import_mesh(mesh_path, setup_path, out_dir, force: bool = False) -> tuple[Pa
     if not isinstance(layout, str) or not layout:
         raise FileFormatError(setup_path, "layout", f'a layout id such as "{L.LAYOUT_ID}"')
     joints = _joint_table(setup, setup_path)
+    parts = _parts(setup, setup_path, len(mesh.vertices))
     height = float(np.ptp(mesh.vertices[:, 1])) or float(mesh.scale)
     regions = _regions(setup, setup_path, layout, joints, height)
     region_of = {}
@@ -230,9 +265,13 @@ def import_mesh(mesh_path, setup_path, out_dir, force: bool = False) -> tuple[Pa
         "semantic": {k: np.round(np.asarray(v), 7).tolist() for k, v in sem.items()},
         "skin_weights": "auto",
     }
-    for key in ("palette", "parts"):
-        if key in setup:
-            manifest[key] = setup[key]
+    if "palette" in setup:
+        manifest["palette"] = setup["palette"]
+    if isinstance(parts, list):  # the package carries its own copy of the per-vertex parts
+        (out / "parts.json").write_text(json.dumps(parts), encoding="utf-8")
+        manifest["parts"] = "parts.json"
+    elif parts is not None:
+        manifest["parts"] = parts
     dump_json(out / "character.json", manifest)
     load_package(out)  # proves it loads like a shipped one (errors name the field)
     return out, notes

@@ -401,6 +401,7 @@ def _mesh_package(data: dict, folder: Path, path: Path) -> Character:
                 "joints": neutral.round(9).tolist(),
                 "names": names,
                 "regions": [j.region for j in joints],
+                "parts": hashlib.sha256(parts.tobytes()).hexdigest(),
             },
         )
         cached = _cache_load(key, ("indices", "weights"))
@@ -408,7 +409,16 @@ def _mesh_package(data: dict, folder: Path, path: Path) -> Character:
             skin = SkinWeights(cached["indices"], cached["weights"], len(joints))
         else:
             size = float(np.ptp(mesh.vertices[:, 1])) or float(mesh.scale)
-            skin = auto_weights(mesh.vertices, names, [j.region for j in joints], neutral, size)
+            skin = auto_weights(
+                mesh.vertices,
+                names,
+                [j.region for j in joints],
+                neutral,
+                size,
+                faces=mesh.faces,
+                parts=parts,
+                part_names=PARTS,
+            )
             _cache_store(key, {"indices": skin.indices, "weights": skin.weights})
     elif isinstance(sw, str) and sw.endswith(".npz"):
         try:

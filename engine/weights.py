@@ -24,6 +24,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse
+import scipy.sparse.csgraph
 from scipy.spatial import cKDTree
 
 from engine.skinning import MAX_INFLUENCES, SkinWeights
@@ -126,27 +128,42 @@ def mouth_lowerness(
     corner_l: np.ndarray,
     soft: float,
     middle: np.ndarray | None = None,
+    line: np.ndarray | None = None,
 ) -> np.ndarray:
     """(V,) in [0, 1]: how much each vertex belongs below the mouth line (1) rather than above
     it (0), from geometry alone. The mouth line runs (front view, x and y) from one corner
     through ``middle`` (default: halfway) to the other; between the corners the split is sharp
     (``soft``/10 wide), beyond them it softens with the distance from the corner so the
-    weights stay smooth around the mouth."""
+    weights stay smooth around the mouth. ``line`` ((k, 2) x, y sorted by x, ``mouth_line``)
+    replaces the corner-middle-corner line between the corners."""
     v = np.asarray(vertices, np.float64)
     a, b = np.asarray(corner_r, np.float64), np.asarray(corner_l, np.float64)
     m = (a + b) / 2 if middle is None else np.asarray(middle, np.float64)
     x = np.clip(v[:, 0], a[0], b[0])
-    line_y = np.interp(x, [a[0], m[0], b[0]], [a[1], m[1], b[1]])
+    if line is None:
+        line_y = np.interp(x, [a[0], m[0], b[0]], [a[1], m[1], b[1]])
+    else:
+        inner = np.asarray(line, np.float64)
+        inner = inner[(inner[:, 0] > a[0]) & (inner[:, 0] < b[0])]
+        line_y = np.interp(x, [a[0], *inner[:, 0], b[0]], [a[1], *inner[:, 1], b[1]])
     beyond = np.maximum(0.0, np.maximum(a[0] - v[:, 0], v[:, 0] - b[0]))
     width = soft * 0.1 + 1.5 * beyond
     return 1.0 - smootherstep(-width, width, v[:, 1] - line_y)
 
 
-def standard_allow(vertices: np.ndarray, joint_names, joint_regions, joints, soft: float):
+def standard_allow(
+    vertices: np.ndarray,
+    joint_names,
+    joint_regions,
+    joints,
+    soft: float,
+    line: np.ndarray | None = None,
+):
     """Region-aware ``allow`` (V, J) for the standard layout from geometry alone (imports):
 
     - upper-lip joints (not the corners) only above the mouth line, lower-lip and chin joints
-      only below it, the corners on both sides;
+      only below it, the corners on both sides (``line``: the mouth line read from the mesh,
+      ``mouth_line``; then the split is sharp, so a slit mouth opens);
     - lid joints only below the brows and not below the eye's lower edge;
     - brow joints only above the lids."""
     v = np.asarray(vertices, np.float64)
@@ -159,7 +176,9 @@ def standard_allow(vertices: np.ndarray, joint_names, joint_regions, joints, sof
         middle = None
         if "lip_upper_mid" in idx and "lip_lower_mid" in idx:
             middle = (jp[idx["lip_upper_mid"]] + jp[idx["lip_lower_mid"]]) / 2
-        low = mouth_lowerness(v, jp[idx["mouth_corner_R"]], jp[idx["mouth_corner_L"]], soft, middle)
+        cr, cl = jp[idx["mouth_corner_R"]], jp[idx["mouth_corner_L"]]
+        sharp = soft if line is None else 0.2 * soft
+        low = mouth_lowerness(v, cr, cl, sharp, middle, line)
         for k, (n, r) in enumerate(zip(names, regions, strict=True)):
             if r == "mouth_upper" and not n.startswith("mouth_corner"):
                 allow[:, k] = 1.0 - low
@@ -179,6 +198,79 @@ def standard_allow(vertices: np.ndarray, joint_names, joint_regions, joints, sof
     return allow
 
 
+# Parts (engine.character.PARTS) the way the generated characters skin them: the eyeballs,
+# teeth and hair are static (no joint moves them: the lids close over the eyes); a tongue or a
+# whisker is rigid (each connected piece moves as one, by the mean of its vertices' weights).
+STATIC_PARTS = ("eye_white", "iris", "pupil", "highlight", "teeth", "hair")
+RIGID_PARTS = ("tongue", "whisker")
+
+
+def one_ring_centres(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(V, 3) the mean of each vertex's neighbours (the vertex itself when it has none). Where
+    the lips meet, a row of the upper lip and a row of the lower lip sit at one height, but
+    each row's neighbours lie on its own side: the centres tell them apart."""
+    v = np.asarray(vertices, np.float64)
+    f = np.asarray(faces, np.int64)
+    if len(f) == 0:
+        return v.copy()
+    a = np.concatenate([f[:, 0], f[:, 1], f[:, 2], f[:, 1], f[:, 2], f[:, 0]])
+    b = np.concatenate([f[:, 1], f[:, 2], f[:, 0], f[:, 0], f[:, 1], f[:, 2]])
+    adj = scipy.sparse.coo_matrix((np.ones(len(a)), (a, b)), shape=(len(v), len(v))).tocsr()
+    adj.data[:] = 1.0  # an edge shared by two faces counts once
+    count = np.asarray(adj.sum(axis=1)).ravel()
+    centres = adj @ v
+    return np.where(count[:, None] > 0, centres / np.maximum(count, 1)[:, None], v)
+
+
+def mouth_line(vertices: np.ndarray, parts: np.ndarray, interior: int, bins: int = 16):
+    """(k, 2) points (x, y) of the mouth line, sorted by x, read from the mouth interior's rim
+    (its vertices that coincide with another part's: where the pouch meets the lips), halfway
+    between the upper and the lower rim at each x; None without a rim. A slit mouth whose
+    lips nearly touch splits exactly along its slit this way."""
+    v = np.asarray(vertices, np.float64)
+    inside = np.asarray(parts) == interior
+    if not inside.any() or inside.all():
+        return None
+    d, _ = cKDTree(v[~inside]).query(v[inside])
+    rim = v[inside][d < 1e-6]
+    if len(rim) < 3:
+        return None
+    edges = np.linspace(rim[:, 0].min(), rim[:, 0].max(), bins + 1)
+    which = np.clip(np.searchsorted(edges, rim[:, 0], side="right") - 1, 0, bins - 1)
+    line = []
+    for b in range(bins):
+        ys = rim[which == b]
+        if len(ys):
+            line.append((ys[:, 0].mean(), (ys[:, 1].min() + ys[:, 1].max()) / 2))
+    return np.array(line) if len(line) >= 2 else None
+
+
+def respect_parts(dense: np.ndarray, parts: np.ndarray, faces: np.ndarray, part_names) -> None:
+    """In place on dense weights (V, J): static parts get none, each connected piece of a
+    rigid part gets the mean row of its vertices (so it translates without stretching)."""
+    parts = np.asarray(parts)
+    ids = {name: i for i, name in enumerate(part_names)}
+    static = np.isin(parts, [ids[n] for n in STATIC_PARTS if n in ids])
+    dense[static] = 0.0
+    f = np.asarray(faces, np.int64)
+    for name in RIGID_PARTS:
+        if name not in ids:
+            continue
+        mask = parts == ids[name]
+        if not mask.any():
+            continue
+        inside = f[mask[f].all(axis=1)]
+        n = len(parts)
+        edges = scipy.sparse.coo_matrix(
+            (np.ones(2 * len(inside)), (inside[:, [0, 1]].ravel(), inside[:, [1, 2]].ravel())),
+            shape=(n, n),
+        )
+        _count, label = scipy.sparse.csgraph.connected_components(edges, directed=False)
+        for piece in np.unique(label[mask]):
+            rows = mask & (label == piece)
+            dense[rows] = dense[rows].mean(axis=0)
+
+
 def auto_weights(
     vertices: np.ndarray,
     joint_names: Sequence[str],
@@ -186,15 +278,25 @@ def auto_weights(
     joints: np.ndarray,
     size: float,
     allow: np.ndarray | None = None,
+    faces: np.ndarray | None = None,
+    parts: np.ndarray | None = None,
+    part_names: Sequence[str] = (),
 ) -> SkinWeights:
     """Automatic region-aware weights for a mesh on the standard layout (or any layout: regions
     it does not know get one group each). ``size`` is the head height (model units); radii
-    scale with it. Used for imported meshes."""
+    scale with it. Used for imported meshes. With ``faces`` the region masks are read at each
+    vertex's one-ring centre (``one_ring_centres``); with ``parts`` (V,) ids into
+    ``part_names`` too, the lips split along the mouth interior's rim (a slit mouth opens) and
+    static and rigid parts stay so (``respect_parts``)."""
     names = list(joint_names)
     regions = list(joint_regions)
     jp = np.asarray(joints, np.float64)
     if allow is None:
-        allow = standard_allow(vertices, names, regions, jp, soft=0.1 * size)
+        line = None
+        if parts is not None and "mouth_interior" in part_names:
+            line = mouth_line(vertices, parts, list(part_names).index("mouth_interior"))
+        probe = vertices if faces is None else one_ring_centres(vertices, faces)
+        allow = standard_allow(probe, names, regions, jp, soft=0.1 * size, line=line)
     by_region: dict[str, list[int]] = {}
     for k, r in enumerate(regions):
         by_region.setdefault(r, []).append(k)
@@ -219,7 +321,12 @@ def auto_weights(
             continue
         core, radius, spread = table.get(r.split("_")[0], (0.05, 0.25, 0.1))
         groups.append(Group(r, tuple(ks), (tuple(ks),), core * s, radius * s, spread * s))
-    return top_influences(group_weights(vertices, jp, groups, allow))
+    dense = group_weights(vertices, jp, groups, allow)
+    if parts is not None:
+        if faces is None:
+            raise ValueError("auto_weights: parts need the mesh's faces (rigid pieces)")
+        respect_parts(dense, parts, faces, part_names)
+    return top_influences(dense)
 
 
 def nearest_rows(source: np.ndarray, target: np.ndarray) -> np.ndarray:

@@ -149,3 +149,77 @@ def test_glb_import(face_obj, tmp_path, characters):
     c = content.load_character(out)
     assert len(c.mesh.faces) == len(characters["boy"].rig.surface.faces)
     assert isinstance(c.mesh, trimesh.Trimesh)
+
+
+@pytest.fixture(scope="module")
+def boy_with_parts(tmp_path_factory, characters):
+    """The boy's own render mesh (eyes, teeth, tongue, a mouth slit with its pouch) and his
+    parts as a JSON file named by a path relative to the setup file."""
+    from engine.character import PARTS
+
+    boy = characters["boy"]
+    folder = tmp_path_factory.mktemp("boy_parts")
+    mesh_path = folder / "boy.ply"
+    trimesh.Trimesh(boy.mesh.vertices, boy.mesh.faces, process=False).export(mesh_path)
+    (folder / "model").mkdir()
+    (folder / "model" / "parts.json").write_text(json.dumps([PARTS[p] for p in boy.parts]))
+    setup = {
+        "schema": SETUP_SCHEMA,
+        "id": "boy_again",
+        "joints": {j.name: list(j.neutral) for j in boy.rig.joints},
+        "semantic": {k: v.tolist() for k, v in boy.semantic_points().items()},
+        "parts": "model/parts.json",
+    }
+    setup_path = folder / "setup.json"
+    setup_path.write_text(json.dumps(setup))
+    return mesh_path, setup_path, setup
+
+
+def test_import_keeps_parts_from_a_file_beside_the_setup(
+    boy_with_parts, tmp_path, monkeypatch, characters
+):
+    from engine.character import PART_ID
+
+    mesh_path, setup_path, _ = boy_with_parts
+    monkeypatch.chdir(tmp_path)  # the parts path is relative to the setup file, not the cwd
+    out, _ = import_mesh(mesh_path, setup_path, tmp_path / "pkg")
+    assert json.loads((out / "character.json").read_text())["parts"] == "parts.json"
+    assert (out / "parts.json").exists()  # the package carries its own copy
+    boy, c = characters["boy"], content.load_character(out)
+    np.testing.assert_array_equal(c.parts, boy.parts)
+    for preset in ("surprise", "fear", "joy"):
+        j = solve(c.rig, content.load_preset(preset))
+        moved = c.posed_vertices(j) - c.mesh.vertices
+        # eyeballs and teeth are static, as on the generated boy: nothing stretches a pupil
+        for part in ("eye_white", "iris", "pupil", "highlight", "teeth"):
+            assert np.abs(moved[c.parts == PART_ID[part]]).max() == 0.0, (preset, part)
+        # the tongue is rigid: every vertex of it moves by the same vector
+        tongue = moved[c.parts == PART_ID["tongue"]]
+        assert np.ptp(tongue, axis=0).max() < 1e-6, preset
+    # the mouth opens along its slit: the inner lips part (the generated boy: 0.29)
+    s0, s1 = c.semantic_points(), c.semantic_points(solve(c.rig, content.load_preset("surprise")))
+    gap = (s1["lip_inner_top"] - s1["lip_inner_bottom"])[1]
+    assert abs(s0["lip_inner_top"][1] - s0["lip_inner_bottom"][1]) < 1e-3 and gap > 0.2
+
+
+@pytest.mark.parametrize(
+    "parts, message",
+    [
+        ("missing.json", "readable JSON list"),
+        (["skin", "lips"], "list of .* part names"),
+        ("eyeball", "a part name"),
+    ],
+)
+def test_bad_parts_are_named_and_write_nothing(boy_with_parts, tmp_path, parts, message):
+    mesh_path, _, setup = boy_with_parts
+    with pytest.raises(FileFormatError, match=message):
+        import_mesh(mesh_path, _setup(tmp_path, setup, parts=parts), tmp_path / "pkg")
+    assert not (tmp_path / "pkg").exists()
+
+
+def test_unknown_part_names_are_listed(boy_with_parts, tmp_path):
+    mesh_path, setup_path, setup = boy_with_parts
+    names = json.loads((setup_path.parent / "model" / "parts.json").read_text())
+    names[3] = "eyeball"
+    with pytest.raises(FileFormatError, match="not eyeball"):
+        import_mesh(mesh_path, _setup(tmp_path, setup, parts=names), tmp_path / "pkg")
