@@ -23,7 +23,14 @@ from game import i18n, window
 from game.eventlog import EventLog, JsonLinesEventLog
 from game.i18n import _
 from game.input import CANCEL, DOWN, MOVE, UP, InputAdapter, Key, Pointer, Wheel
-from game.settings import Settings, load_settings, save_settings, settings_path, user_data_dir
+from game.settings import (
+    Settings,
+    first_start_settings,
+    load_settings,
+    save_settings,
+    settings_path,
+    user_data_dir,
+)
 from game.sound import Sounds
 
 log = logging.getLogger(__name__)
@@ -131,10 +138,11 @@ class App:
         pygame.init()
         self.kiosk = kiosk
         self.fullscreen = fullscreen or kiosk
-        self.data_dir = Path(data_dir) if data_dir else user_data_dir()
+        self.data_dir = Path(data_dir).absolute() if data_dir else user_data_dir()
         self.wall_clock = wall_clock
         self.settings_file = settings_path(self.data_dir)
         self.settings = settings or load_settings(self.settings_file)
+        self.settings = first_start_settings(self.settings, self.data_dir)
         i18n.set_language(self.settings.language)
         self.provider = provider or CharacterProvider()
         self.gl_mode = gl

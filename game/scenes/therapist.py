@@ -62,24 +62,19 @@ def install(app, storage=None):
 
 
 def check_pin(app, digits: str) -> bool:
-    """The database's salted PIN when one was set there, else the game settings' PIN."""
-    storage = getattr(app, "storage", None)
-    if storage is not None and storage.has_pin():
-        return storage.check_pin(digits)
-    return app.settings.check_pin(digits)
+    """The database's salted PIN record when one can be read, else the same record kept in
+    the game settings; False when neither can be read (game/scenes/pin_pad.py)."""
+    from game.scenes.pin_pad import pin_record
+    from game.security import PinUnavailable, verify_pin
+
+    try:
+        return verify_pin(digits, pin_record(app))
+    except PinUnavailable:
+        return False
 
 
 class StoragePinPadScene(PinPadScene):
-    """The game's PIN pad, checking :func:`check_pin`."""
-
-    def submit(self, digits: str) -> None:
-        if check_pin(self.app, digits):
-            self.app.pop()
-            self.app.open_therapist_area()
-        else:
-            self.attempts += 1
-            self.app.event_log.record("kiosk_locked_attempt", via="pin")
-            self.app.sounds.play("soft")
+    """The game's PIN pad while the therapist area is connected (the same checks)."""
 
 
 class TherapistScene(UIScene):

@@ -49,7 +49,17 @@ class ChangePinScene(TherapistScene):
             self.first = None
             self.status = _("The two PINs were different; start again")
             return
-        self.app.storage.set_pin(digits)
+        from game.scenes.pin_pad import store_pin_record
+        from game.security import hash_pin
+        from game.storage import StorageError
+
+        record = hash_pin(digits)  # the same salted record in the database and settings.json
+        try:
+            store_pin_record(self.app, record)
+        except StorageError:
+            self.first = None
+            self.status = _("The database cannot be reached right now; the PIN was not changed.")
+            return
         self.done = True
         self.status = _("The new PIN opens the therapist area from now on")
         self.app.event_log.record("pin_changed")

@@ -74,15 +74,28 @@ class Backend:
 
 def inspect_sqlite_file(path: Path) -> None:
     """Raise :class:`DatabaseCorrupt` or :class:`ForeignDatabase` when ``path`` exists and is
-    not a usable buildaface database. Opens read-only: never changes the file."""
+    not a usable buildaface database. Opens read-only: never changes the file.
+
+    Checked: a folder in the file's place, the SQLite header, ``PRAGMA quick_check`` (which
+    reads the -wal too, so flipped bytes in a committed WAL frame are caught at start), a
+    schema that cannot be decoded, another application's tables. A file holding only the
+    empty schema of a first start cut short (no ``buildaface_meta`` row yet) is accepted."""
+    path = Path(path).absolute()
+    if path.is_dir():
+        raise ForeignDatabase(path, "it is a folder, not a database file")
     try:
         size = path.stat().st_size
     except FileNotFoundError:
         return
+    except OSError as exc:
+        raise DatabaseCorrupt(path, f"it cannot be read ({exc.strerror or exc})") from exc
     if size == 0:
         return
-    with open(path, "rb") as fh:
-        header = fh.read(len(SQLITE_HEADER))
+    try:
+        with open(path, "rb") as fh:
+            header = fh.read(len(SQLITE_HEADER))
+    except OSError as exc:
+        raise DatabaseCorrupt(path, f"it cannot be read ({exc.strerror or exc})") from exc
     if header != SQLITE_HEADER:
         raise ForeignDatabase(path, "the file is not an SQLite database")
     try:
@@ -90,22 +103,37 @@ def inspect_sqlite_file(path: Path) -> None:
     except sqlite3.Error as exc:
         raise DatabaseCorrupt(path, f"it cannot be opened ({exc})") from exc
     try:
-        check = [r[0] for r in con.execute("PRAGMA quick_check").fetchall()]
+        check = [str(r[0]) for r in con.execute("PRAGMA quick_check").fetchall()]
         if check != ["ok"]:
             raise DatabaseCorrupt(path, "integrity check failed: " + "; ".join(check[:3]))
         tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        tables = {t for t in tables if not t.startswith("sqlite_")}
         if not tables:
             return
         app_id = con.execute("PRAGMA application_id").fetchone()[0]
+        if app_id not in (0, SQLITE_APPLICATION_ID):
+            raise ForeignDatabase(path, "it belongs to another application")
+        ours = {"buildaface_meta", "schema_migrations"}
+        if not tables & ours:
+            raise ForeignDatabase(path, f"it holds other tables ({', '.join(sorted(tables)[:4])})")
         if "buildaface_meta" not in tables:
+            if tables <= ours | _FIRST_TABLES and app_id == SQLITE_APPLICATION_ID:
+                return  # the very first setup was cut short: the migration starts again
             raise ForeignDatabase(path, f"it holds other tables ({', '.join(sorted(tables)[:4])})")
         row = con.execute("SELECT value FROM buildaface_meta WHERE key='application'").fetchone()
-        if row is None or row[0] != APPLICATION or app_id not in (0, SQLITE_APPLICATION_ID):
+        if row is None or row[0] != APPLICATION:
             raise ForeignDatabase(path, "it belongs to another application")
-    except sqlite3.DatabaseError as exc:
+    except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:
         raise DatabaseCorrupt(path, f"it cannot be read ({exc})") from exc
     finally:
         con.close()
+
+
+# The tables the first migration creates: a file with these and no meta row is a first setup
+# that a kill cut short (SQLite's DDL is transactional, so in practice the file is empty).
+_FIRST_TABLES = frozenset(
+    {"settings", "therapists", "children", "sessions", "attempts", "events", "buildaface_meta"}
+)
 
 
 class SqliteBackend(Backend):

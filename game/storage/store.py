@@ -230,20 +230,41 @@ class Storage:
             b.execute("DELETE FROM settings WHERE key = ?", (key,))
             b.execute("INSERT INTO settings (key, value) VALUES (?, ?)", (key, _dumps(value)))
 
-    # PIN of the therapist area: a salted hash (game.security), never the digits.
+    # PIN of the therapist area: a salted hash (game.security), never the digits. The game
+    # keeps the same record in settings.json (game/scenes/pin_pad.py) so the PIN pad works
+    # without the database.
+
+    def pin_record(self) -> str | None:
+        """The stored PIN record, None when none was set (or the stored value is not one)."""
+        from game.security import is_pin_record
+
+        stored = self.get_setting("pin_hash")
+        if stored is None:
+            return None
+        if not (isinstance(stored, str) and is_pin_record(stored)):
+            log.warning("%s: the stored PIN record is damaged; ignored", self.backend.description)
+            return None
+        return stored
 
     def has_pin(self) -> bool:
-        return self.get_setting("pin_hash") is not None
+        return self.pin_record() is not None
+
+    def set_pin_record(self, record: str) -> None:
+        from game.security import is_pin_record
+
+        if not is_pin_record(record):
+            raise ValueError("a PIN record is a salted hash (game.security.hash_pin)")
+        self.set_setting("pin_hash", record)
 
     def set_pin(self, pin: str) -> None:
         from game.security import hash_pin
 
-        self.set_setting("pin_hash", hash_pin(pin))
+        self.set_pin_record(hash_pin(pin))
 
     def check_pin(self, pin: str) -> bool:
         from game.security import verify_pin
 
-        stored = self.get_setting("pin_hash")
+        stored = self.pin_record()
         return stored is not None and verify_pin(pin, stored)
 
     # ------------------------------------------------------------------------ therapists

@@ -150,4 +150,5 @@ def test_the_settings_pin_is_a_salted_hash_never_the_pin(tmp_path):
     assert a.pin_hash != b.pin_hash  # a fresh salt each time
     assert a.pin_hash.startswith("scrypt$") and "4321" not in a.pin_hash
     assert a.check_pin("4321") and b.check_pin("4321") and not a.check_pin("1234")
-    assert Settings().check_pin("1234")  # the default PIN until a therapist changes it
+    # no record, no PIN: the default exists only as a record written at the very first start
+    assert not Settings().check_pin("1234") and not Settings(pin_hash="").check_pin("1234")
