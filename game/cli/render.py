@@ -303,11 +303,15 @@ def cmd_animate(args: argparse.Namespace) -> int:
         from PIL import Image
 
         images = [Image.fromarray(f, "RGB") for f in frames]
+        # GIF delays are whole hundredths of a second: 15 fps alternates 70 and 60 ms so the
+        # animation keeps its rate (one fixed 67 ms would be written as 60: 16.7 fps)
+        ends = [round(k * 100 / args.fps) * 10 for k in range(1, count + 1)]
+        delays = [b - a for a, b in zip([0, *ends[:-1]], ends, strict=True)]
         images[0].save(
             out,
             save_all=True,
             append_images=images[1:],
-            duration=int(round(1000 / args.fps)),
+            duration=delays,
             loop=0,
             optimize=False,
         )

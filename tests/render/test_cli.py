@@ -144,6 +144,25 @@ def test_retarget_and_contact_sheet(tmp_path, fake_content):
     assert img.shape == (36 + 64, 140 + 2 * 64, 4)
 
 
+def test_a_gif_at_15_fps_plays_at_15_fps(tmp_path, fake_content):
+    from engine.timeline import Timeline, save_timeline
+
+    timeline = Timeline.from_durations([fake_content["neutral"], fake_content["surprise"]], [1, 0])
+    save_timeline(tmp_path / "t.json", timeline)
+    out = tmp_path / "a.gif"
+    animate = ["animate", "--timeline", str(tmp_path / "t.json"), "--character", "testface"]
+    assert main([*animate, "--size", "32x32", "--samples", "0", "--out", str(out)]) == 0
+    gif = Image.open(out)
+    delays = []
+    for i in range(gif.n_frames):
+        gif.seek(i)
+        delays.append(gif.info["duration"])
+    # 16 frames (1 s at 15 fps, both ends) last 16/15 s, in delays a GIF can store (whole
+    # hundredths: 70, 60, 70…; Pillow merges identical frames and adds up their delays)
+    assert sum(delays) == 1070 and all(d % 10 == 0 for d in delays)
+    assert {60, 70} <= set(delays[:4])
+
+
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_animate_a_timeline(tmp_path, fake_content, suffix):
     from engine.timeline import Timeline, save_timeline
