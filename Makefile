@@ -2,7 +2,7 @@
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-APT_PACKAGES := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri xvfb xauth
+APT_PACKAGES := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri xvfb xauth xdotool
 STAMP := $(VENV)/.installed
 
 export SDL_AUDIODRIVER ?= dummy
@@ -45,7 +45,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
 	touch $(STAMP)
 
-# Debian libraries for EGL/GL (moderngl offscreen) and Xvfb (real windows without a screen).
+# Debian libraries for EGL/GL (moderngl offscreen), Xvfb and xdotool (the real-window tests).
 system:
 	@missing=""; for p in $(APT_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" || missing="$$missing $$p"; \

@@ -146,6 +146,7 @@ class App:
         i18n.set_language(self.settings.language)
         self.provider = provider or CharacterProvider()
         self.gl_mode = gl
+        self.windowed_size = tuple(size)
         self.screen = self._open_window(size)
         self.size = self.screen.get_size()
         self.input = InputAdapter(self.size)
@@ -184,6 +185,8 @@ class App:
         if self.screen.get_size() == self.size:
             return
         self.size = self.screen.get_size()
+        if not self.fullscreen:
+            self.windowed_size = self.size  # F11 comes back to the size the user chose
         self.input.size = self.size
         self.event_log.record("window", size=list(self.size))
         for s in self.scenes:
@@ -191,12 +194,8 @@ class App:
 
     def toggle_fullscreen(self) -> None:
         """F11 outside the kiosk: fullscreen on/off, the layouts follow the new size."""
-        try:
-            pygame.display.toggle_fullscreen()
-        except pygame.error as exc:  # some window systems refuse: stay as we are
-            log.warning("fullscreen switch refused: %s", exc)
-            return
-        self.fullscreen = not self.fullscreen
+        window.set_fullscreen(not self.fullscreen, self.windowed_size)
+        self.fullscreen = window.is_fullscreen(self.fullscreen)
         self.resize()
 
     # --- the GL context shared by every avatar view ----------------------------------------

@@ -86,6 +86,31 @@ def open_window(size: tuple[int, int], fullscreen: bool, kiosk: bool) -> pygame.
     return screen
 
 
+def set_fullscreen(on: bool, windowed_size: tuple[int, int]) -> bool:
+    """Switch the same window to desktop fullscreen or back (pygame's ``toggle_fullscreen``
+    destroys and re-creates the window on X11, which loses its id and position). False when
+    the window system refused."""
+    try:
+        win = pygame.Window.from_display_module()
+        if on:
+            win.set_fullscreen(desktop=True)
+        else:
+            win.set_windowed()
+            win.size = windowed_size
+    except pygame.error as exc:
+        log.warning("fullscreen switch refused: %s", exc)
+        return False
+    return True
+
+
+def is_fullscreen(fallback: bool) -> bool:
+    """Whether the window is fullscreen now (a window manager may have refused the switch)."""
+    try:
+        return bool(pygame.display.is_fullscreen())
+    except pygame.error:
+        return fallback
+
+
 def no_window_reason(sdl_error: str, environ: dict | None = None) -> str:
     env = os.environ if environ is None else environ
     hint = ""
