@@ -32,8 +32,9 @@ def layout_at(size: tuple[int, int]) -> dict:
     window pixels, the avatar's mouth box, the sketch and avatar panels as x, y, w, h)."""
     import tempfile
 
+    import game.scenes.therapist  # noqa: F401 (as `play` does: the camera modes register)
     from game.app import App
-    from game.cli.play import canvas_stroke_points, connect_therapist_area
+    from game.cli.play import canvas_stroke_points
     from game.eventlog import MemoryEventLog
     from game.scenes.build_a_face import BuildAFaceScene
     from game.scenes.character_select import CharacterSelectScene
@@ -43,7 +44,6 @@ def layout_at(size: tuple[int, int]) -> dict:
     with tempfile.TemporaryDirectory() as data:
         app = App(size, data_dir=Path(data), event_log=MemoryEventLog(), gl="none")
         try:
-            connect_therapist_area(app)
             first = app.provider.list()[0]
             start = app.push(StartScene(app))
             chars = app.push(CharacterSelectScene(app))
