@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.blend import EMOTIONS, nearest_emotion
 from analysis.features import Neutral, range_from_samples, raw_features
 from analysis.layouts import points_array
 from engine.character import SEMANTIC_POINTS, Character
@@ -25,6 +26,7 @@ class Target:
     relative: np.ndarray
     name: str = ""
     raw: np.ndarray | None = None
+    emotion: str | None = None  # the emotion it shows (a user classifier's score blends it in)
 
 
 def front_points(points: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -50,6 +52,7 @@ class AvatarFeatures:
         self.neutral_raw = raw_features(front_points(character.semantic_points(None)), y_down=False)
         self._cache: dict[int, tuple[Pose, np.ndarray]] = {}
         samples = [self.raw_pose(p) for p in (presets or {}).values()]
+        self._preset_raw = dict(zip(presets or {}, samples, strict=True))
         scale = range_from_samples(self.neutral_raw, samples) if samples else None
         base = Neutral.prior()
         self.neutral = Neutral(self.neutral_raw, base.scale if scale is None else scale, "avatar")
@@ -83,8 +86,19 @@ class AvatarFeatures:
 
     def target(self, pose: Pose, name: str | None = None) -> Target:
         raw = self.raw_pose(pose)
-        return Target(self.neutral.relative(raw), name if name is not None else pose.name, raw)
+        name = name if name is not None else pose.name
+        relative = self.neutral.relative(raw)
+        return Target(relative, name, raw, self.emotion_of(relative, name))
 
     def target_joints(self, joints: np.ndarray, name: str = "") -> Target:
         raw = self.raw_joints(joints)
-        return Target(self.neutral.relative(raw), name, raw)
+        relative = self.neutral.relative(raw)
+        return Target(relative, name, raw, self.emotion_of(relative, name))
+
+    def emotion_of(self, relative: np.ndarray, name: str = "") -> str | None:
+        """The emotion a target shows: its own name when that is an emotion preset, else the
+        nearest preset's when it is clear (analysis.blend.nearest_emotion), else None."""
+        if name in EMOTIONS:
+            return name
+        presets = {n: self.neutral.relative(r) for n, r in self._preset_raw.items()}
+        return nearest_emotion(relative, presets, EMOTIONS)

@@ -41,6 +41,7 @@ class Face:
     points: np.ndarray
     detected: bool = False
     confidence: float = 1.0  # the detector's score when it was last detected (dlib: ~0..3)
+    point_confidence: np.ndarray | None = None  # (N,) per landmark, from heatmap models
 
     @property
     def width(self) -> float:
@@ -49,7 +50,8 @@ class Face:
 
 class Detector(Protocol):
     def detect(self, grey: np.ndarray) -> np.ndarray:
-        """Face boxes (K, 4) x0, y0, x1, y1 in the pixels of ``grey`` (H, W) uint8."""
+        """Face boxes (K, 4) x0, y0, x1, y1 in the pixels of ``grey`` (H, W) uint8 (the BGR
+        frame (H, W, 3) instead when the detector has ``wants_colour = True``)."""
         ...
 
 
@@ -198,7 +200,7 @@ class FaceTracker:
     # --- steps ----------------------------------------------------------------------------
     def _full_detect(self, grey: np.ndarray) -> np.ndarray | None:
         self.full_detections += 1
-        boxes = self.detector.detect(grey)
+        boxes = self.detector.detect(self._detector_image(grey))
         if len(boxes) == 0:
             return None
         scores = getattr(self.detector, "last_scores", None)
@@ -217,7 +219,7 @@ class FaceTracker:
         x1, y1 = int(min(cx + half, w)), int(min(cy + half, h))
         if x1 - x0 < 16 or y1 - y0 < 16:
             return None
-        roi = grey[y0:y1, x0:x1]
+        roi = self._detector_image(grey)[y0:y1, x0:x1]
         scale = float(np.clip(self.verify_face_px / max(size, 1.0), 0.25, 2.5))
         roi = cv2.resize(roi, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
         boxes = self.detector.detect(roi)
@@ -227,6 +229,13 @@ class FaceTracker:
         overlaps = [iou(b, box) for b in boxes]
         best = int(np.argmax(overlaps))
         return boxes[best] if overlaps[best] > 0.3 else None
+
+    def _detector_image(self, grey: np.ndarray) -> np.ndarray:
+        """What the detector is given: the colour frame for a detector that wants it."""
+        colour = getattr(self, "_colour", None)
+        if getattr(self.detector, "wants_colour", False) and colour is not None:
+            return colour if colour.shape[:2] == grey.shape[:2] else grey
+        return grey
 
     def _landmarks_in(self, frame, grey, box) -> np.ndarray:
         return self.landmarker.landmarks(frame, grey, box)
@@ -292,6 +301,7 @@ class FaceTracker:
         """The tracked face in ``frame`` (BGR (H, W, 3) uint8), or None."""
         if grey is None:
             grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
+        self._colour = frame if frame.ndim == 3 else None
         detected = False
         full_done = False
         box = None
@@ -331,7 +341,8 @@ class FaceTracker:
         self._remember(box, landmarks)
         self._prev_grey = grey
         points = semantic_points(landmarks, self.landmarker.layout)
-        return Face(box, landmarks, self.landmarker.layout, points, detected)
+        conf = getattr(self.landmarker, "last_confidence", None)
+        return Face(box, landmarks, self.landmarker.layout, points, detected, point_confidence=conf)
 
     def _drop(self, why: str) -> None:
         if self.tracking:
@@ -346,7 +357,9 @@ class FaceTracker:
 
         frame = as_bgr(frame)
         grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
-        boxes = self.detector.detect(grey)
+        boxes = self.detector.detect(
+            frame if getattr(self.detector, "wants_colour", False) else grey
+        )
         scores = getattr(self.detector, "last_scores", None)
         if scores is None or len(scores) != len(boxes):
             scores = np.ones(len(boxes))
@@ -354,5 +367,7 @@ class FaceTracker:
         for box, score in sorted(zip(boxes, scores, strict=True), key=lambda bs: -bs[1]):
             lm = self.landmarker.landmarks(frame, grey, box)
             layout = self.landmarker.layout
-            faces.append(Face(box, lm, layout, semantic_points(lm, layout), True, float(score)))
+            conf = getattr(self.landmarker, "last_confidence", None)
+            faces.append(Face(box, lm, layout, semantic_points(lm, layout), True, float(score),
+                              conf))  # fmt: skip
         return faces

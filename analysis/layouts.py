@@ -8,6 +8,8 @@ image's left in an unmirrored camera frame)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from engine.character import SEMANTIC_POINTS
@@ -117,29 +119,132 @@ LAYOUTS: dict[str, tuple[int, dict[str, tuple[int, ...]]]] = {
 }
 
 
-def _matrix(layout: str) -> np.ndarray:
-    count, table = LAYOUTS[layout]
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """A point layout: ``count`` landmarks and the (S, count) matrix that averages them into the
+    semantic points (a row of zeros: that semantic point is not covered by this layout)."""
+
+    name: str
+    count: int
+    matrix: np.ndarray
+
+    @property
+    def covered(self) -> np.ndarray:
+        """(S,) bool: which semantic points this layout gives."""
+        return self.matrix.sum(axis=1) > 0
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.covered.all())
+
+    def same_as(self, other: Layout) -> bool:
+        return self.count == other.count and np.allclose(self.matrix, other.matrix)
+
+
+def _table_matrix(count: int, table: dict[str, tuple[int, ...]]) -> np.ndarray:
     m = np.zeros((len(SEMANTIC_POINTS), count))
     for name, idx in table.items():
         m[SEMANTIC_INDEX[name], list(idx)] = 1.0 / len(idx)
     return m
 
 
-_MATRICES = {name: _matrix(name) for name in LAYOUTS}
+_REGISTRY: dict[str, Layout] = {
+    name: Layout(name, count, _table_matrix(count, table))
+    for name, (count, table) in LAYOUTS.items()
+}
+
+
+def _indices(value, count: int, what: str) -> tuple[int, ...]:
+    """One entry of an index map: an index, a list of indices (averaged) or None (no point)."""
+    if value is None:
+        return ()
+    items = value if isinstance(value, list) else [value]
+    if not items or not all(isinstance(i, int) and not isinstance(i, bool) for i in items):
+        raise ValueError(f"{what}: expected an index, a list of indices or null, found {value!r}")
+    bad = [i for i in items if not 0 <= i < count]
+    if bad:
+        raise ValueError(f"{what}: index {bad[0]} is outside 0..{count - 1}")
+    return tuple(items)
+
+
+def custom_layout(
+    name: str,
+    count: int,
+    ibug68: list | None = None,
+    semantic: dict | None = None,
+) -> Layout:
+    """A layout of ``count`` points from an index map: ``ibug68`` (68 entries, iBUG order: each the
+    index of this layout's point at that iBUG point, a list of indices to average, or None) and/or
+    ``semantic`` (semantic point name -> index or list of indices; overrides ``ibug68``).
+    Semantic points that neither map reaches are left uncovered (see ``Layout.covered``)."""
+    if not isinstance(count, int) or isinstance(count, bool) or count < 1:
+        raise ValueError(f"layout {name!r}: 'points' must be a positive integer, found {count!r}")
+    if ibug68 is None and semantic is None:
+        raise ValueError(f"layout {name!r}: give an 'ibug68' or a 'semantic' index map")
+    m = np.zeros((len(SEMANTIC_POINTS), count))
+    if ibug68 is not None:
+        if not isinstance(ibug68, list) or len(ibug68) != 68:
+            n = len(ibug68) if isinstance(ibug68, list) else type(ibug68).__name__
+            raise ValueError(f"layout {name!r}: 'ibug68' must list 68 entries, found {n}")
+        to_ibug = np.zeros((68, count))
+        for k, value in enumerate(ibug68):
+            idx = _indices(value, count, f"layout {name!r}: ibug68[{k}]")
+            if idx:
+                to_ibug[k, list(idx)] = 1.0 / len(idx)
+        sem = _REGISTRY["ibug68"].matrix
+        for s in range(len(SEMANTIC_POINTS)):
+            used = np.flatnonzero(sem[s])
+            if all(to_ibug[k].any() for k in used):
+                m[s] = sem[s] @ to_ibug
+    if semantic is not None:
+        if not isinstance(semantic, dict):
+            raise ValueError(f"layout {name!r}: 'semantic' must map semantic point names")
+        for point, value in semantic.items():
+            if point not in SEMANTIC_INDEX:
+                raise ValueError(
+                    f"layout {name!r}: unknown semantic point {point!r} "
+                    f"(known: {', '.join(SEMANTIC_POINTS)})"
+                )
+            idx = _indices(value, count, f"layout {name!r}: semantic.{point}")
+            m[SEMANTIC_INDEX[point]] = 0.0
+            if idx:
+                m[SEMANTIC_INDEX[point], list(idx)] = 1.0 / len(idx)
+    return Layout(name, count, m)
+
+
+def register_layout(layout: Layout) -> Layout:
+    """Make ``layout`` known by its name (a sidecar's custom layout). Registering the same name
+    again with the same map is a no-op; a different map under a known name is refused."""
+    known = _REGISTRY.get(layout.name)
+    if known is not None:
+        if known.same_as(layout):
+            return known
+        raise ValueError(
+            f"layout name {layout.name!r} is already used by a different layout; pick another name"
+        )
+    _REGISTRY[layout.name] = layout
+    return layout
+
+
+def get_layout(layout: str) -> Layout:
+    check_layout(layout)
+    return _REGISTRY[layout]
 
 
 def point_count(layout: str) -> int:
-    check_layout(layout)
-    return LAYOUTS[layout][0]
+    return get_layout(layout).count
 
 
 def check_layout(layout: str) -> None:
-    if layout not in LAYOUTS:
-        raise ValueError(f"unknown point layout {layout!r}; known layouts: {', '.join(LAYOUTS)}")
+    if layout not in _REGISTRY:
+        raise ValueError(
+            f"unknown point layout {layout!r}; known layouts: {', '.join(_REGISTRY)} "
+            "(or describe your own in the sidecar: docs/analysis.md)"
+        )
 
 
 def layout_for_count(count: int) -> str | None:
-    """The layout with ``count`` points, or None."""
+    """The built-in layout with ``count`` points, or None."""
     for name, (n, _) in LAYOUTS.items():
         if n == count:
             return name
@@ -147,13 +252,28 @@ def layout_for_count(count: int) -> str | None:
 
 
 def semantic_points(landmarks: np.ndarray, layout: str) -> np.ndarray:
-    """Semantic points (S, 2) in SEMANTIC_POINTS order from landmarks (N, 2+) of ``layout``."""
-    check_layout(layout)
+    """Semantic points (S, 2) in SEMANTIC_POINTS order from landmarks (N, 2+) of ``layout``;
+    points the layout does not cover are NaN."""
+    lay = get_layout(layout)
     lm = np.asarray(landmarks, dtype=np.float64)
-    n = LAYOUTS[layout][0]
-    if lm.ndim != 2 or lm.shape[0] != n or lm.shape[1] < 2:
-        raise ValueError(f"layout {layout} needs ({n}, 2) landmarks, got shape {lm.shape}")
-    return _MATRICES[layout] @ lm[:, :2]
+    if lm.ndim != 2 or lm.shape[0] != lay.count or lm.shape[1] < 2:
+        raise ValueError(f"layout {layout} needs ({lay.count}, 2) landmarks, got shape {lm.shape}")
+    out = lay.matrix @ lm[:, :2]
+    out[~lay.covered] = np.nan
+    return out
+
+
+def point_confidence(confidence: np.ndarray, layout: str) -> np.ndarray:
+    """Per semantic point (S,): the lowest confidence of the landmarks it is made of (NaN where
+    the layout does not cover the point), from per-landmark confidences (N,)."""
+    lay = get_layout(layout)
+    c = np.asarray(confidence, dtype=np.float64).reshape(-1)
+    if c.size != lay.count:
+        raise ValueError(f"layout {layout} needs {lay.count} confidences, got {c.size}")
+    out = np.full(len(SEMANTIC_POINTS), np.nan)
+    for s in np.flatnonzero(lay.covered):
+        out[s] = c[lay.matrix[s] > 0].min()
+    return out
 
 
 def points_array(points: dict[str, np.ndarray]) -> np.ndarray:

@@ -1,7 +1,9 @@
 """User-supplied ONNX models (onnxruntime), each described by a sidecar ``MODEL.onnx.json``.
 
-Two roles: ``landmarks`` (replaces dlib's 68-point model; any layout in analysis.layouts) and
-``classifier`` (adds emotion probabilities). The format is documented in docs/analysis.md.
+Three roles: ``landmarks`` (replaces dlib's 68-point model: coordinate or heatmap outputs, a
+built-in layout or the sidecar's own index map), ``classifier`` (emotion probabilities, mapped
+onto the presets' emotions and blended into the score) and ``detector`` (replaces dlib's HOG
+face detector; SSD/RetinaFace-style anchor decode). The format is documented in docs/analysis.md.
 Loading checks the sidecar against the model's real input and output shapes; a mismatch, a
 missing field or a corrupt file raises ``ModelError`` (a ValueError) with a message that says
 what was expected, and the caller keeps the default dlib path. Without a sidecar the shapes
@@ -11,24 +13,45 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from analysis import detectors as det
 from analysis._deps import require_onnxruntime
-from analysis.layouts import LAYOUTS, check_layout, layout_for_count
+from analysis.blend import EMOTIONS
+from analysis.heatmaps import AXIS_ORDERS, GRID_MAPPINGS, OFFSET_TRANSFORMS, HeatmapDecode, decode
+from analysis.layouts import (
+    check_layout,
+    custom_layout,
+    get_layout,
+    layout_for_count,
+    register_layout,
+)
 from engine.files import FileFormatError, require
 
 log = logging.getLogger(__name__)
 
 SCHEMA = "buildaface.onnx-model/1"
-ROLES = ("landmarks", "classifier")
+ROLES = ("landmarks", "classifier", "detector")
 LAYOUT_NAMES = ("NCHW", "NHWC")
 COLOURS = ("rgb", "bgr", "grey")
 POINT_SPACES = ("crop_unit", "crop_pixels", "crop_signed")
+LANDMARK_KINDS = ("points", "heatmaps")
 CLASS_KINDS = ("logits", "probabilities")
+RESIZES = ("crop", "letterbox")
+# label -> emotion for the usual label names; a sidecar's "emotions" object overrides it
+EMOTION_SYNONYMS = {
+    "neutral": "neutral", "calm": "neutral",
+    "happiness": "joy", "happy": "joy", "joy": "joy",
+    "sadness": "sadness", "sad": "sadness",
+    "anger": "anger", "angry": "anger",
+    "fear": "fear", "afraid": "fear", "fearful": "fear", "scared": "fear",
+    "disgust": "disgust", "disgusted": "disgust",
+    "surprise": "surprise", "surprised": "surprise",
+}  # fmt: skip
 FERPLUS_LABELS = (
     "neutral",
     "happiness",
@@ -56,6 +79,8 @@ class InputSpec:
     mean: tuple[float, ...]
     std: tuple[float, ...]
     crop: float  # crop side = crop x the face box's larger side, centred on the box
+    offset: tuple[float, float] = (0.0, 0.0)  # crop centre shift, in crop sides (x, y)
+    resize: str = "crop"  # crop (around a face box) | letterbox (the whole frame: detectors)
 
     @property
     def channels(self) -> int:
@@ -65,9 +90,11 @@ class InputSpec:
 @dataclass(frozen=True)
 class OutputSpec:
     name: str | None
-    kind: str  # points | logits | probabilities
+    kind: str  # points | heatmaps | logits | probabilities | anchors
     space: str | None = None  # points only
-    layout: str | None = None  # points only
+    layout: str | None = None  # landmarks only (a built-in or a registered custom layout)
+    heatmap: HeatmapDecode | None = None  # heatmaps only
+    min_confidence: float | None = None  # heatmaps: a point below this -> no score
 
 
 @dataclass(frozen=True)
@@ -78,11 +105,21 @@ class ModelSpec:
     labels: tuple[str, ...] = ()
     name: str = ""
     guessed: bool = False
+    emotions: tuple[tuple[str, str], ...] = ()  # classifier: (label, preset emotion) pairs
+    blend: float | None = None  # classifier: the weight of its probability in the score
+    detector: det.DetectorSpec | None = None
+    note: str = ""  # what was guessed or found while loading (reported once)
+
+    @property
+    def emotion_map(self) -> dict[str, str]:
+        return dict(self.emotions)
 
     def to_dict(self) -> dict:
         out = {"name": self.output.name, "kind": self.output.kind}
         if self.role == "landmarks":
-            out.update(space=self.output.space, layout=self.output.layout)
+            out.update(layout=self.output.layout)
+            if self.output.space is not None:
+                out.update(space=self.output.space)
         data = {
             "schema": SCHEMA,
             "role": self.role,
@@ -101,6 +138,9 @@ class ModelSpec:
         }
         if self.role == "classifier":
             data["labels"] = list(self.labels)
+            data["emotions"] = self.emotion_map
+            if self.blend is not None:
+                data["blend"] = self.blend
         return data
 
 
@@ -109,7 +149,9 @@ def sidecar_path(model_path: str | Path) -> Path:
     return p.with_name(p.name + ".json")
 
 
-def _choice(data, key, choices, path, prefix):
+def _choice(data, key, choices, path, prefix, default=None):
+    if key not in data and default is not None:
+        return default
     value = require(data, key, str, path, prefix)
     if value not in choices:
         raise FileFormatError(path, prefix + key, f"one of {', '.join(choices)}, found {value!r}")
@@ -131,13 +173,16 @@ def _numbers(data, key, count, path, prefix, default=None):
     return tuple(float(v) for v in (value * count if len(value) == 1 else value))
 
 
-def parse_sidecar(data: dict, path: str | Path | None = None) -> ModelSpec:
-    """A ModelSpec from a sidecar's JSON object; FileFormatError names a bad or missing field."""
-    found = data.get("schema")
-    if found != SCHEMA:
-        raise FileFormatError(path, "schema", f'"{SCHEMA}", found {found!r}')
-    role = _choice(data, "role", ROLES, path, "")
-    inp = require(data, "input", dict, path)
+def _fraction(data, key, path, prefix, default=None):
+    value = data.get(key, default)
+    if value is None:
+        return None
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0 <= value <= 1:
+        raise FileFormatError(path, prefix + key, "a number between 0 and 1")
+    return float(value)
+
+
+def _input_spec(inp: dict, path, detector: bool) -> InputSpec:
     colour = _choice(inp, "colour", COLOURS, path, "input.")
     channels = 1 if colour == "grey" else 3
     size = require(inp, "size", list, path, "input.")
@@ -149,10 +194,16 @@ def parse_sidecar(data: dict, path: str | Path | None = None) -> ModelSpec:
     crop = inp.get("crop", 1.0)
     if not isinstance(crop, (int, float)) or isinstance(crop, bool) or not 0.5 <= crop <= 4:
         raise FileFormatError(path, "input.crop", "a number between 0.5 and 4 (face box scale)")
+    offset = _numbers(inp, "offset", 2, path, "input.", default=(0.0, 0.0))
+    if max(abs(v) for v in offset) > 0.5:
+        raise FileFormatError(path, "input.offset", "[x, y] within ±0.5 of the crop's side")
     name = inp.get("name")
     if name is not None and not isinstance(name, str):
         raise FileFormatError(path, "input.name", "a string (the model's input name)")
-    input_spec = InputSpec(
+    resize = "letterbox" if detector else "crop"
+    if "resize" in inp:
+        resize = _choice(inp, "resize", ("letterbox",) if detector else ("crop",), path, "input.")
+    return InputSpec(
         name=name,
         layout=_choice(inp, "layout", LAYOUT_NAMES, path, "input."),
         colour=colour,
@@ -161,26 +212,145 @@ def parse_sidecar(data: dict, path: str | Path | None = None) -> ModelSpec:
         mean=_numbers(inp, "mean", channels, path, "input.", default=(0.0,) * channels),
         std=std,
         crop=float(crop),
+        offset=(float(offset[0]), float(offset[1])),
+        resize=resize,
     )
+
+
+def _layout(out: dict, path) -> str:
+    """output.layout: a known layout's name, or an object describing the model's own layout
+    ({"name", "points", "ibug68": [...] and/or "semantic": {...}}), registered under its name."""
+    if "layout" not in out:
+        require(out, "layout", (str, dict), path, "output.")
+    value = out.get("layout")
+    if isinstance(value, str):
+        try:
+            check_layout(value)
+        except ValueError as exc:
+            raise FileFormatError(path, "output.layout", str(exc).replace("unknown", "a known", 1)
+                                  ) from exc  # fmt: skip
+        return value
+    if not isinstance(value, dict):
+        raise FileFormatError(path, "output.layout",
+                              'a layout name or {"name", "points", "ibug68" or "semantic"}')  # fmt: skip
+    name = value.get("name")
+    if not isinstance(name, str) or not name:
+        raise FileFormatError(path, "output.layout.name", "a name for this layout")
+    try:
+        layout = custom_layout(name, value.get("points"), value.get("ibug68"),
+                               value.get("semantic"))  # fmt: skip
+        register_layout(layout)
+    except ValueError as exc:
+        raise FileFormatError(path, "output.layout", str(exc)) from exc
+    return name
+
+
+def _heatmap(out: dict, count: int, size: tuple[int, int], path) -> HeatmapDecode:
+    p = "output."
+    grid = require(out, "grid", list, path, p)
+    if len(grid) != 2 or not all(isinstance(v, int) and v > 0 for v in grid):
+        raise FileFormatError(path, p + "grid", "[width, height] of the heatmaps")
+    ch = out.get("channels", {"heatmaps": 0})
+    if not isinstance(ch, dict):
+        raise FileFormatError(path, p + "channels",
+                              '{"heatmaps": first channel, "offset_x": ..., "offset_y": ...}')  # fmt: skip
+    starts = {}
+    for key in ("heatmaps", "offset_x", "offset_y"):
+        v = ch.get(key, 0 if key == "heatmaps" else None)
+        if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 0):
+            raise FileFormatError(path, f"{p}channels.{key}", "the index of a first channel")
+        starts[key] = v
+    if (starts["offset_x"] is None) != (starts["offset_y"] is None):
+        raise FileFormatError(path, p + "channels", "both offset_x and offset_y, or neither")
+    scale = out.get("offset_scale", 1.0)
+    if not isinstance(scale, (int, float)) or isinstance(scale, bool):
+        raise FileFormatError(path, p + "offset_scale", "a number")
+    res = _numbers(out, "resolution", 2, path, p, default=(float(size[0]), float(size[1])))
+    return HeatmapDecode(
+        points=count,
+        grid=(grid[0], grid[1]),
+        axis_order=_choice(out, "axis_order", AXIS_ORDERS, path, p, default="CHW"),
+        heatmaps=starts["heatmaps"],
+        offset_x=starts["offset_x"],
+        offset_y=starts["offset_y"],
+        offset_transform=_choice(
+            out, "offset_transform", OFFSET_TRANSFORMS, path, p, default="identity"
+        ),  # fmt: skip
+        offset_scale=float(scale),
+        grid_mapping=_choice(out, "grid_mapping", GRID_MAPPINGS, path, p, default="span"),
+        resolution=(res[0], res[1]),
+    )
+
+
+def default_emotions(labels) -> tuple[tuple[str, str], ...]:
+    """(label, emotion) for the labels whose name is a known synonym (contempt: none)."""
+    return tuple(
+        (lab, EMOTION_SYNONYMS[lab.lower()]) for lab in labels if lab.lower() in EMOTION_SYNONYMS
+    )
+
+
+def _emotions(data: dict, labels, path) -> tuple[tuple[str, str], ...]:
+    if "emotions" not in data:
+        return default_emotions(labels)
+    value = data["emotions"]
+    if not isinstance(value, dict):
+        raise FileFormatError(path, "emotions", 'an object {"label": "emotion", ...}')
+    pairs = []
+    for label, emotion in value.items():
+        if label not in labels:
+            raise FileFormatError(
+                path, f"emotions.{label}", f"one of the labels ({', '.join(labels)})"
+            )
+        if emotion is None:
+            continue
+        if emotion not in EMOTIONS:
+            raise FileFormatError(path, f"emotions.{label}",
+                                  f"one of {', '.join(EMOTIONS)} or null, found {emotion!r}")  # fmt: skip
+        pairs.append((label, emotion))
+    return tuple(pairs)
+
+
+def parse_sidecar(data: dict, path: str | Path | None = None) -> ModelSpec:
+    """A ModelSpec from a sidecar's JSON object; FileFormatError names a bad or missing field."""
+    found = data.get("schema")
+    if found != SCHEMA:
+        raise FileFormatError(path, "schema", f'"{SCHEMA}", found {found!r}')
+    role = _choice(data, "role", ROLES, path, "")
+    input_spec = _input_spec(require(data, "input", dict, path), path, role == "detector")
     out = require(data, "output", dict, path)
     out_name = out.get("name")
     if out_name is not None and not isinstance(out_name, str):
         raise FileFormatError(path, "output.name", "a string (the model's output name)")
     labels: tuple[str, ...] = ()
+    emotions: tuple[tuple[str, str], ...] = ()
+    blend = None
+    detector = None
     if role == "landmarks":
-        kind = _choice(out, "kind", ("points",), path, "output.")
-        space = _choice(out, "space", POINT_SPACES, path, "output.")
-        layout = _choice(out, "layout", tuple(LAYOUTS), path, "output.")
-        output_spec = OutputSpec(out_name, kind, space, layout)
-    else:
+        kind = _choice(out, "kind", LANDMARK_KINDS, path, "output.")
+        layout = _layout(out, path)
+        if kind == "points":
+            space = _choice(out, "space", POINT_SPACES, path, "output.")
+            output_spec = OutputSpec(out_name, kind, space, layout)
+        else:
+            heat = _heatmap(out, get_layout(layout).count, input_spec.size, path)
+            conf = _fraction(out, "min_confidence", path, "output.")
+            output_spec = OutputSpec(out_name, kind, "crop_pixels", layout, heat, conf)
+    elif role == "classifier":
         kind = _choice(out, "kind", CLASS_KINDS, path, "output.")
         raw = require(data, "labels", list, path)
         if len(raw) < 2 or not all(isinstance(s, str) and s for s in raw):
             raise FileFormatError(path, "labels", "a list of at least two class names")
         labels = tuple(raw)
+        emotions = _emotions(data, labels, path)
+        blend = _fraction(data, "blend", path, "")
         output_spec = OutputSpec(out_name, kind)
+    else:
+        detector = det.parse_detector(data, path)
+        output_spec = OutputSpec(out_name, "anchors")
     name = data.get("name", "")
-    return ModelSpec(role, input_spec, output_spec, labels, name if isinstance(name, str) else "")
+    return ModelSpec(role, input_spec, output_spec, labels,
+                     name if isinstance(name, str) else "", emotions=emotions, blend=blend,
+                     detector=detector)  # fmt: skip
 
 
 def load_sidecar(path: str | Path) -> ModelSpec:
@@ -249,15 +419,30 @@ def _output_size(node) -> int | None:
 
 def _check_output(spec: ModelSpec, node, model: Path) -> None:
     size = _output_size(node)
-    if spec.role == "landmarks":
-        n = LAYOUTS[spec.output.layout][0]
+    if spec.role == "landmarks" and spec.output.kind == "heatmaps":
+        heat = spec.output.heatmap
+        dims = _dims(node.shape)[1:]
+        want = heat.expected_shape()
+        ok = len(dims) == 3 and all(
+            d is None or (d >= e if k == ch else d == e)
+            for k, (d, e) in enumerate(zip(dims, want, strict=True))
+            for ch in [0 if heat.axis_order == "CHW" else 2]
+        )
+        if not ok:
+            raise ModelError(
+                f"{model}: the sidecar describes {heat.points} heatmaps on a {heat.grid[0]}×"
+                f"{heat.grid[1]} grid ({heat.axis_order}, at least {heat.channels_needed} "
+                f"channels with the offsets), but output '{node.name}' has shape {_fmt(node.shape)}"
+            )
+    elif spec.role == "landmarks":
+        n = get_layout(spec.output.layout).count
         if size is not None and size not in (2 * n, 3 * n):
             raise ModelError(
                 f"{model}: layout {spec.output.layout} has {n} points, so output "
                 f"'{node.name}' should hold {2 * n} (x, y) or {3 * n} (x, y, z) values, but "
                 f"its shape is {_fmt(node.shape)} ({size} values)"
             )
-    else:
+    elif spec.role == "classifier":
         if size is not None and size != len(spec.labels):
             raise ModelError(
                 f"{model}: the sidecar lists {len(spec.labels)} labels but output "
@@ -265,8 +450,64 @@ def _check_output(spec: ModelSpec, node, model: Path) -> None:
             )
 
 
+def _final_softmax(model: Path, output_name: str) -> bool | None:
+    """True when the graph's node producing ``output_name`` is a Softmax (possibly behind an
+    Identity/Reshape/Flatten), False when it is something else, None when onnx is missing."""
+    try:
+        import onnx
+    except ImportError:
+        return None
+    try:
+        graph = onnx.load(str(model), load_external_data=False).graph
+    except Exception:  # noqa: BLE001 - a file onnxruntime opened but onnx cannot read
+        return None
+    producers = {o: n for n in graph.node for o in n.output}
+    name = output_name
+    for _ in range(4):
+        node = producers.get(name)
+        if node is None:
+            return False
+        if node.op_type in ("Softmax", "LogSoftmax"):
+            return node.op_type == "Softmax"
+        if node.op_type not in ("Identity", "Reshape", "Flatten", "Squeeze", "Cast"):
+            return False
+        name = node.input[0]
+    return False
+
+
+def _sums_to_one(session, input_node, output_node, ispec: InputSpec) -> bool:
+    """Run the model on three test images (grey, noise, a gradient): do all outputs lie in
+    [0, 1] and sum to 1 (a softmax already applied)?"""
+    w, h = ispec.size
+    rng = np.random.default_rng(0)
+    shape = (1, ispec.channels, h, w) if ispec.layout == "NCHW" else (1, h, w, ispec.channels)
+    tests = [np.full(shape, 0.5), rng.uniform(-1, 1, shape),
+             np.broadcast_to(np.linspace(-1, 1, w), shape)]  # fmt: skip
+    for x in tests:
+        out = np.asarray(
+            session.run([output_node.name], {input_node.name: x.astype(np.float32)})[0],
+            dtype=np.float64,
+        ).reshape(-1)
+        if out.min() < -1e-6 or out.max() > 1 + 1e-6 or abs(out.sum() - 1.0) > 1e-3:
+            return False
+    return True
+
+
+def classifier_output_kind(session, model: Path, input_node, output_node, ispec) -> tuple[str, str]:
+    """("probabilities" or "logits", why): a final Softmax node, or outputs that sum to 1 on
+    test inputs, mean probabilities (a second softmax would flatten them)."""
+    graph = _final_softmax(model, output_node.name)
+    if graph:
+        return "probabilities", "its graph ends in a Softmax"
+    if _sums_to_one(session, input_node, output_node, ispec):
+        return "probabilities", "its outputs already sum to 1"
+    why = "its graph does not end in a Softmax and " if graph is False else ""
+    return "logits", why + "its outputs do not sum to 1, so softmax is applied"
+
+
 def guess_spec(session, model: Path) -> ModelSpec:
-    """Guess a ModelSpec from shapes alone (no sidecar). Refuses ambiguous models."""
+    """Guess a ModelSpec from shapes alone (no sidecar). Refuses ambiguous models; ``note``
+    says what was guessed."""
     inputs, outputs = session.get_inputs(), session.get_outputs()
     if len(inputs) != 1 or len(outputs) != 1:
         raise ModelError(
@@ -288,24 +529,28 @@ def guess_spec(session, model: Path) -> ModelSpec:
     ispec = InputSpec(None, layout, colour, (w, h), 1.0 / 255.0, (0.0,) * channels,
                       (1.0,) * channels, 1.0)  # fmt: skip
     size = _output_size(outputs[0])
+    side = sidecar_path(model).name
     for per_point in (2, 3):
         lay = layout_for_count(size // per_point) if size and size % per_point == 0 else None
         if lay is not None:
-            log.warning(
-                "%s: no sidecar; guessed a %s landmark model with points in [0, 1] of a %dx%d "
-                "%s crop. Write %s to be sure.",
-                model, lay, w, h, colour, sidecar_path(model).name,
-            )  # fmt: skip
+            note = (
+                f"{model}: no sidecar; guessed a {lay} landmark model with points in [0, 1] of a "
+                f"{w}x{h} {colour} crop (pixels scaled by 1/255). Write {side} to be sure."
+            )
+            log.info("%s", note)
             return ModelSpec("landmarks", ispec, OutputSpec(None, "points", "crop_unit", lay),
-                             guessed=True)  # fmt: skip
+                             guessed=True, note=note)  # fmt: skip
     labels = {8: FERPLUS_LABELS, 7: FER2013_LABELS}.get(size or 0)
     if labels is not None:
-        log.warning(
-            "%s: no sidecar; guessed a %d-class emotion classifier with the %s labels. "
-            "Write %s to be sure.",
-            model, size, "FER+" if size == 8 else "FER2013", sidecar_path(model).name,
-        )  # fmt: skip
-        return ModelSpec("classifier", ispec, OutputSpec(None, "logits"), labels, guessed=True)
+        kind, why = classifier_output_kind(session, model, inputs[0], outputs[0], ispec)
+        note = (
+            f"{model}: no sidecar; guessed a {size}-class emotion classifier with the "
+            f"{'FER+' if size == 8 else 'FER2013'} labels ({', '.join(labels)}) on a {w}x{h} "
+            f"{colour} crop (pixels scaled by 1/255), read as {kind}: {why}. Write {side} to be sure."
+        )
+        log.info("%s", note)
+        return ModelSpec("classifier", ispec, OutputSpec(None, kind), labels, guessed=True,
+                         emotions=default_emotions(labels), note=note)  # fmt: skip
     raise ModelError(
         f"{model}: no sidecar and an output of shape {_fmt(outputs[0].shape)} matches no known "
         "landmark layout or emotion classifier; write a sidecar (docs/analysis.md)"
@@ -314,12 +559,14 @@ def guess_spec(session, model: Path) -> ModelSpec:
 
 # --- running ----------------------------------------------------------------------------------
 def crop_transform(
-    box: np.ndarray, crop: float, size: tuple[int, int]
+    box: np.ndarray, crop: float, size: tuple[int, int], offset=(0.0, 0.0)
 ) -> tuple[np.ndarray, float, np.ndarray]:
-    """Square crop around ``box`` (4,) scaled by ``crop``: returns the 2x3 affine from frame to
-    input pixels, the crop side in frame pixels and its top-left corner (2,)."""
-    cx, cy = 0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3])
+    """Square crop around ``box`` (4,) scaled by ``crop`` (its centre moved by ``offset`` crop
+    sides): returns the 2x3 affine from frame to input pixels, the crop side in frame pixels and
+    its top-left corner (2,)."""
     side = crop * max(box[2] - box[0], box[3] - box[1])
+    cx = 0.5 * (box[0] + box[2]) + offset[0] * side
+    cy = 0.5 * (box[1] + box[3]) + offset[1] * side
     origin = np.array([cx - side / 2, cy - side / 2])
     sx, sy = size[0] / side, size[1] / side
     m = np.array([[sx, 0, -origin[0] * sx], [0, sy, -origin[1] * sy]], dtype=np.float64)
@@ -327,7 +574,7 @@ def crop_transform(
 
 
 class OnnxModel:
-    """An ONNX model and its spec; ``OnnxLandmarker`` and ``OnnxClassifier`` add the output side."""
+    """An ONNX model and its spec; the role classes below add the output side."""
 
     def __init__(self, path: str | Path, spec: ModelSpec | None = None):
         self.path = Path(path)
@@ -353,42 +600,48 @@ class OnnxModel:
             spec = guess_spec(self.session, self.path)
         self.spec = spec
         self._input = _pick(self.session.get_inputs(), spec.input.name, "input", self.path)
-        self._output = _pick(self.session.get_outputs(), spec.output.name, "output", self.path)
         _check_input(spec.input, self._input, self.path)
-        _check_output(spec, self._output, self.path)
+        if spec.role != "detector":
+            self._output = _pick(self.session.get_outputs(), spec.output.name, "output", self.path)
+            _check_output(spec, self._output, self.path)
 
     @property
     def role(self) -> str:
         return self.spec.role
 
-    def preprocess(
-        self, frame: np.ndarray, box: np.ndarray
-    ) -> tuple[np.ndarray, float, np.ndarray]:
-        """Frame BGR (H, W, 3) uint8 and box (4,) -> input tensor, crop side, crop origin."""
+    def normalize(self, img: np.ndarray) -> np.ndarray:
+        """A BGR (or grey) uint8 image of the input size -> the model's input tensor (1, ...)."""
         s = self.spec.input
-        m, side, origin = crop_transform(np.asarray(box, dtype=np.float64), s.crop, s.size)
-        img = cv2.warpAffine(frame, m, s.size, flags=cv2.INTER_LINEAR,
-                             borderMode=cv2.BORDER_CONSTANT)  # fmt: skip
-        if s.colour == "grey":
-            img = (
-                cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)[..., None]
-                if img.ndim == 3
-                else img[..., None]
-            )
+        if img.ndim == 2:
+            img = img[..., None] if s.colour == "grey" else cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
+        if s.colour == "grey" and img.shape[2] == 3:
+            img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)[..., None]
         elif s.colour == "rgb":
             img = img[..., ::-1]
         x = (img.astype(np.float32) * s.scale - np.array(s.mean, np.float32)) / np.array(
             s.std, np.float32
         )
         x = x.transpose(2, 0, 1) if s.layout == "NCHW" else x
-        return np.ascontiguousarray(x[None], dtype=np.float32), side, origin
+        return np.ascontiguousarray(x[None], dtype=np.float32)
+
+    def preprocess(
+        self, frame: np.ndarray, box: np.ndarray
+    ) -> tuple[np.ndarray, float, np.ndarray]:
+        """Frame BGR (H, W, 3) uint8 and box (4,) -> input tensor, crop side, crop origin."""
+        s = self.spec.input
+        m, side, origin = crop_transform(np.asarray(box, dtype=np.float64), s.crop, s.size,
+                                         s.offset)  # fmt: skip
+        img = cv2.warpAffine(frame, m, s.size, flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_CONSTANT)  # fmt: skip
+        return self.normalize(img), side, origin
 
     def run(self, tensor: np.ndarray) -> np.ndarray:
         return np.asarray(self.session.run([self._output.name], {self._input.name: tensor})[0])
 
 
 class OnnxLandmarker(OnnxModel):
-    """A landmark model: ``landmarks(frame, grey, box) -> (N, 2)`` frame pixels (a Landmarker)."""
+    """A landmark model: ``landmarks(frame, grey, box) -> (N, 2)`` frame pixels (a Landmarker).
+    Heatmap models also leave one confidence per point in ``last_confidence`` (N,)."""
 
     def __init__(self, path: str | Path, spec: ModelSpec | None = None):
         super().__init__(path, spec)
@@ -396,9 +649,22 @@ class OnnxLandmarker(OnnxModel):
             raise ModelError(f"{self.path}: this is a {self.spec.role} model, not a landmark model")
         self.layout = self.spec.output.layout
         check_layout(self.layout)
-        self.count = LAYOUTS[self.layout][0]
+        self.count = get_layout(self.layout).count
+        self.min_confidence = self.spec.output.min_confidence
+        self.last_confidence: np.ndarray | None = None
+        lay = get_layout(self.layout)
+        if not lay.complete:
+            note = (f"{self.path}: layout {self.layout} gives {int(lay.covered.sum())} of the "
+                    f"{len(lay.covered)} semantic points: its landmarks are shown but faces are "
+                    "not scored (the features need all of them)")  # fmt: skip
+            log.info("%s", note)
+            self.spec = replace(self.spec, note=" ".join(filter(None, (self.spec.note, note))))
 
     def to_frame(self, raw: np.ndarray, side: float, origin: np.ndarray) -> np.ndarray:
+        if self.spec.output.kind == "heatmaps":
+            pts, conf = decode(raw, self.spec.output.heatmap)
+            self.last_confidence = conf
+            return origin + pts / np.array(self.spec.input.size, dtype=np.float64) * side
         flat = np.asarray(raw, dtype=np.float64).reshape(-1)
         per = flat.size // self.count
         if per not in (2, 3) or flat.size != per * self.count:
@@ -423,13 +689,24 @@ class OnnxLandmarker(OnnxModel):
 
 
 class OnnxClassifier(OnnxModel):
-    """A classifier: ``classify(frame, box) -> {label: probability}`` (sums to 1)."""
+    """A classifier: ``classify(frame, box) -> {label: probability}`` (sums to 1);
+    ``emotion_probabilities`` maps them onto the presets' emotions (EMOTIONS)."""
 
     def __init__(self, path: str | Path, spec: ModelSpec | None = None):
         super().__init__(path, spec)
         if self.spec.role != "classifier":
             raise ModelError(f"{self.path}: this is a {self.spec.role} model, not a classifier")
         self.labels = self.spec.labels
+        self.emotions = self.spec.emotion_map
+        if not self.spec.guessed and self.spec.output.kind == "logits":
+            kind, _ = classifier_output_kind(self.session, self.path, self._input,
+                                             self._output, self.spec.input)  # fmt: skip
+            if kind == "probabilities":
+                note = (f"{self.path}: the sidecar says 'logits' but the model's outputs already "
+                        "sum to 1 (a softmax applied): a second softmax flattens them; "
+                        "say \"kind\": \"probabilities\"")  # fmt: skip
+                log.info("%s", note)
+                self.spec = replace(self.spec, note=note)
 
     def probabilities(self, raw: np.ndarray) -> np.ndarray:
         z = np.asarray(raw, dtype=np.float64).reshape(-1)
@@ -447,39 +724,197 @@ class OnnxClassifier(OnnxModel):
         probs = self.probabilities(self.run(tensor))
         return {label: float(p) for label, p in zip(self.labels, probs, strict=True)}
 
+    def emotion_probabilities(self, probs: dict[str, float]) -> dict[str, float]:
+        """Label probabilities -> preset emotion -> probability (labels mapped to the same
+        emotion add up; unmapped labels such as contempt are left out)."""
+        out: dict[str, float] = {}
+        for label, p in probs.items():
+            emotion = self.emotions.get(label)
+            if emotion is not None:
+                out[emotion] = out.get(emotion, 0.0) + p
+        return out
 
-def load_model(path: str | Path) -> OnnxLandmarker | OnnxClassifier:
+
+class OnnxDetector(OnnxModel):
+    """A face detector: ``detect(image) -> (K, 4)`` boxes in image pixels, already moved onto the
+    dlib-style box convention (the sidecar's ``box``), best first; ``last_scores`` (K,) and
+    ``last_points`` (K, P, 2) (the model's own facial points, unconverted). Takes the colour
+    frame (``wants_colour``); a grey image is expanded. If running fails, it logs once and hands
+    every later call to ``fallback`` (dlib's HOG detector)."""
+
+    wants_colour = True
+
+    def __init__(self, path: str | Path, spec: ModelSpec | None = None, fallback=None):
+        super().__init__(path, spec)
+        if self.spec.role != "detector":
+            raise ModelError(f"{self.path}: this is a {self.spec.role} model, not a detector")
+        d = self.spec.detector
+        outputs = self.session.get_outputs()
+        self._outs = {}
+        for key in ("boxes", "scores", "points"):
+            name = getattr(d, key)
+            if name is not None:
+                self._outs[key] = _pick(outputs, name, f"output.{key}", self.path).name
+        by_last = {}
+        for o in outputs:
+            dims = _dims(o.shape)
+            if len(dims) == 3 and dims[-1] is not None:
+                by_last.setdefault(dims[-1], []).append(o.name)
+        for key, last in (("boxes", 4), ("scores", 2), ("points", 10)):
+            if key not in self._outs and len(by_last.get(last, [])) == 1:
+                self._outs[key] = by_last[last][0]
+        for key in ("boxes", "scores"):
+            if key not in self._outs:
+                names = ", ".join(o.name for o in outputs)
+                raise ModelError(f"{self.path}: cannot tell which output holds the {key} "
+                                 f"(outputs: {names}); name it in 'output.{key}'")  # fmt: skip
+        w, h = self.spec.input.size
+        self.priors = det.priors(w, h, d.steps, d.min_sizes)
+        count = _dims(self.session.get_outputs()[[o.name for o in outputs].index(
+            self._outs["boxes"])].shape)[1]  # fmt: skip
+        if count is not None and count != len(self.priors):
+            raise ModelError(
+                f"{self.path}: the anchors (steps {list(d.steps)}, min_sizes "
+                f"{[list(s) for s in d.min_sizes]}) give {len(self.priors)} prior boxes for a "
+                f"{w}×{h} input, but output '{self._outs['boxes']}' has {count}"
+            )
+        self.fallback = fallback
+        self.failed: str | None = None
+        self.last_scores = np.zeros(0)
+        self.last_points = np.zeros((0, 0, 2))
+
+    def _letterbox(self, image: np.ndarray) -> tuple[np.ndarray, float]:
+        if image.ndim == 2:
+            image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+        h, w = image.shape[:2]
+        size = self.spec.input.size
+        scale = det.letterbox(w, h, size)
+        small = cv2.resize(image, (max(int(round(w * scale)), 1), max(int(round(h * scale)), 1)),
+                           interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)  # fmt: skip
+        # pad with the mean colour so the padding normalizes to 0
+        mean = np.asarray(self.spec.input.mean) / max(self.spec.input.scale, 1e-12)
+        fill = mean[::-1] if self.spec.input.colour == "rgb" else mean
+        canvas = np.empty((size[1], size[0], 3), np.uint8)
+        canvas[:] = np.clip(np.round(fill if fill.size == 3 else fill[0]), 0, 255).astype(np.uint8)
+        canvas[: small.shape[0], : small.shape[1]] = small[:, :, :3]
+        return canvas, scale
+
+    def detect(self, image: np.ndarray) -> np.ndarray:
+        if self.failed is not None and self.fallback is not None:
+            boxes = self.fallback.detect(
+                cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
+            )
+            self.last_scores = getattr(self.fallback, "last_scores", np.ones(len(boxes)))
+            self.last_points = np.zeros((len(boxes), 0, 2))
+            return boxes
+        try:
+            return self._detect(image)
+        except Exception as exc:  # onnxruntime's own error types
+            self.failed = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+            log.warning("%s: the detector failed (%s); using dlib's HOG detector from now on",
+                        self.path, self.failed)  # fmt: skip
+            if self.fallback is None:
+                from analysis.faces import DlibDetector
+
+                self.fallback = DlibDetector()
+            return self.detect(image)
+
+    def _detect(self, image: np.ndarray) -> np.ndarray:
+        d = self.spec.detector
+        canvas, scale = self._letterbox(image)
+        names = [self._outs["boxes"], self._outs["scores"]]
+        if "points" in self._outs:
+            names.append(self._outs["points"])
+        res = self.session.run(names, {self._input.name: self.normalize(canvas)})
+        loc = np.asarray(res[0], dtype=np.float64).reshape(-1, 4)
+        scores = det.face_scores(np.asarray(res[1]).reshape(len(loc), -1), d.score_kind,
+                                 d.face_class)  # fmt: skip
+        keep = np.flatnonzero(scores >= d.threshold)
+        size = np.array(self.spec.input.size, dtype=np.float64)
+        boxes = det.decode_boxes(loc[keep], self.priors[keep], d.variances) * np.tile(size, 2)
+        order = det.nms(boxes, scores[keep], d.nms_iou, d.max_faces)
+        boxes = boxes[order] / scale
+        self.last_scores = scores[keep][order]
+        if len(res) > 2:
+            pre = np.asarray(res[2], dtype=np.float64).reshape(len(loc), -1)[keep][order]
+            self.last_points = (
+                det.decode_points(pre, self.priors[keep][order], d.variances) * size / scale
+            )
+        else:
+            self.last_points = np.zeros((len(boxes), 0, 2))
+        return d.box.apply(boxes)
+
+
+# --- loading for the game and the CLI ---------------------------------------------------------
+@dataclass(frozen=True)
+class ModelReport:
+    """What became of one model: ``status`` "loaded", "guessed" (no sidecar: shapes guessed),
+    "refused" or "ignored" (a second model of a role); ``message`` says why or what."""
+
+    path: str
+    role: str | None
+    status: str
+    message: str = ""
+
+    def as_dict(self) -> dict:
+        return {"path": self.path, "role": self.role, "status": self.status,
+                "message": self.message}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class UserModels:
+    landmarker: OnnxLandmarker | None = None
+    classifier: OnnxClassifier | None = None
+    detector: OnnxDetector | None = None
+    reports: tuple[ModelReport, ...] = ()
+
+    @property
+    def refused(self) -> tuple[ModelReport, ...]:
+        return tuple(r for r in self.reports if r.status == "refused")
+
+
+_CLASSES = {"landmarks": OnnxLandmarker, "classifier": OnnxClassifier, "detector": OnnxDetector}
+
+
+def load_model(path: str | Path) -> OnnxLandmarker | OnnxClassifier | OnnxDetector:
     """The model at ``path`` with its sidecar (or guessed shapes), as its role's class."""
     probe = OnnxModel(path)
-    cls = OnnxLandmarker if probe.spec.role == "landmarks" else OnnxClassifier
-    return cls(path, probe.spec)
+    return _CLASSES[probe.spec.role](path, probe.spec)
+
+
+def load_user_models(paths=(), detector=None) -> UserModels:
+    """Load user models for the game or the CLI without ever failing: a refused model leaves its
+    slot None, so the built-in dlib path keeps working, and its report says why. ``detector``:
+    a model path given as the detector (``--detector``); it must have the detector role."""
+    slots: dict[str, OnnxModel] = {}
+    reports: list[ModelReport] = []
+    todo = [(Path(p), None) for p in paths or ()]
+    if detector is not None:
+        todo.append((Path(detector), "detector"))
+    for path, want in todo:
+        try:
+            model = load_model(path)
+            if want is not None and model.role != want:
+                raise ModelError(f"{path}: this is a {model.role} model, not a {want}")
+        except (ValueError, RuntimeError) as exc:  # ModelError, FileFormatError, no onnxruntime
+            fallback = "dlib's HOG detector" if want == "detector" else "the built-in face model"
+            reports.append(ModelReport(str(path), want, "refused", f"{exc} - using {fallback}"))
+            log.info("model refused: %s", exc)
+            continue
+        if model.role in slots:
+            reports.append(ModelReport(str(path), model.role, "ignored",
+                                       f"{path}: a second {model.role} model was ignored"))  # fmt: skip
+            continue
+        slots[model.role] = model
+        status = "guessed" if model.spec.guessed else "loaded"
+        reports.append(ModelReport(str(path), model.role, status, model.spec.note))
+    return UserModels(slots.get("landmarks"), slots.get("classifier"), slots.get("detector"),
+                      tuple(reports))  # fmt: skip
 
 
 def load_models(paths) -> tuple[OnnxLandmarker | None, OnnxClassifier | None, list[str]]:
-    """Load user models for the game or the CLI without ever failing: returns (landmarker or
-    None, classifier or None, messages). A refused model leaves its slot None, so the default
-    dlib path keeps working; each message says why a model was refused."""
-    landmarker: OnnxLandmarker | None = None
-    classifier: OnnxClassifier | None = None
-    messages: list[str] = []
-    for path in paths or ():
-        try:
-            model = load_model(path)
-        except (
-            ValueError,
-            RuntimeError,
-        ) as exc:  # ModelError, FileFormatError, missing onnxruntime
-            messages.append(f"{exc} - using the built-in face model instead")
-            log.warning("model refused: %s", exc)
-            continue
-        if isinstance(model, OnnxLandmarker):
-            if landmarker is not None:
-                messages.append(f"{path}: a second landmark model was ignored")
-                continue
-            landmarker = model
-        else:
-            if classifier is not None:
-                messages.append(f"{path}: a second classifier was ignored")
-                continue
-            classifier = model
-    return landmarker, classifier, messages
+    """(landmarker or None, classifier or None, messages): ``load_user_models`` for code that
+    wants no detector; messages are the refusals and ignored models."""
+    models = load_user_models(paths)
+    messages = [r.message for r in models.reports if r.status in ("refused", "ignored")]
+    return models.landmarker, models.classifier, messages

@@ -21,11 +21,13 @@ import cv2
 import numpy as np
 
 from analysis.avatar import Target
+from analysis.blend import DEFAULT_BLEND, blend
 from analysis.faces import Face, FaceTracker
 from analysis.features import Calibration, Neutral, as_dict, raw_features
 from analysis.filters import OneEuroFilter
 from analysis.frames import as_bgr
 from analysis.headpose import HeadPose, head_pose
+from analysis.layouts import point_confidence
 from analysis.scoring import Score, compare
 
 log = logging.getLogger(__name__)
@@ -34,6 +36,7 @@ log = logging.getLogger(__name__)
 class Gate(enum.Enum):
     NO_FACE = "no face"
     LOOK_AT_CAMERA = "look at the camera"
+    UNCLEAR = "unclear face"  # a landmark model is unsure of its points: no score, not a wrong one
     OK = "ok"
 
     @property
@@ -41,6 +44,7 @@ class Gate(enum.Enum):
         return {
             Gate.NO_FACE: "I can't see your face yet. Come in front of the camera!",
             Gate.LOOK_AT_CAMERA: "Look at the camera",
+            Gate.UNCLEAR: "I can't see your face clearly. Come closer to the light!",
             Gate.OK: "",
         }[self]
 
@@ -113,7 +117,10 @@ class Analyzer:
     """Frames in, FrameResults out (see the module docstring).
 
     - ``tracker``: a FaceTracker (dlib by default; give it an OnnxLandmarker to swap models);
-    - ``classifier``: an optional OnnxClassifier (emotion probabilities);
+    - ``classifier``: an optional OnnxClassifier (emotion probabilities): it runs only on frames
+      the gate accepts, at most every ``classify_every`` frames (the last probabilities are kept
+      in between), and where the target shows an emotion its probability is blended into the
+      overall score with weight ``blend_weight`` (the sidecar's ``blend``, else DEFAULT_BLEND);
     - ``neutral``: the subject's Neutral (prior by default; ``start_calibration`` replaces it);
     - ``mirrored``: how the preview is shown, which decides how sides are paired (scoring);
     - ``smoothing``: One Euro filtering of features and head pose over time (off for stills)."""
@@ -130,6 +137,8 @@ class Analyzer:
         min_cutoff: float = 1.5,
         beta: float = 2.0,
         fps_guess: float = 30.0,
+        classify_every: int = 5,
+        blend_weight: float | None = None,
     ):
         self.tracker = tracker or FaceTracker()
         self.classifier = classifier
@@ -143,6 +152,19 @@ class Analyzer:
         self._calibration: Calibration | None = None
         self._frames = 0
         self._fps_guess = fps_guess
+        self.classify_every = max(int(classify_every), 1)
+        spec = getattr(classifier, "spec", None)
+        sidecar = getattr(spec, "blend", None)
+        self.blend_weight = float(
+            blend_weight
+            if blend_weight is not None
+            else DEFAULT_BLEND
+            if sidecar is None
+            else sidecar
+        )
+        self._emotions: dict[str, float] | None = None
+        self._since_classify = 0
+        self.classifications = 0  # how many times the classifier ran (benchmarks, tests)
 
     # --- settings -------------------------------------------------------------------------
     def set_target(self, target: Target | None) -> None:
@@ -160,6 +182,7 @@ class Analyzer:
         return self._calibration is not None
 
     def reset(self) -> None:
+        self._emotions = None
         self.tracker.reset()
         self._feature_filter.reset()
         self._pose_filter.reset()
@@ -182,7 +205,11 @@ class Analyzer:
         if face is None:
             self._feature_filter.reset()
             self._pose_filter.reset()
+            self._emotions = None
             return FrameResult(Gate.NO_FACE, t, calibration=self._progress())
+        if not self._clear(face):
+            self._emotions = None
+            return FrameResult(Gate.UNCLEAR, t, face, calibration=self._progress())
         h, w = grey.shape[:2]
         pose = head_pose(face.points, w, h)
         raw = raw_features(face.points)
@@ -191,12 +218,10 @@ class Analyzer:
             if all(np.isfinite((pose.yaw, pose.pitch, pose.roll))):
                 yaw, pitch, roll = self._pose_filter(np.array([pose.yaw, pose.pitch, pose.roll]), t)
                 pose = HeadPose(float(yaw), float(pitch), float(roll))
-        emotions = None
-        if self.classifier is not None:
-            emotions = self.classifier.classify(frame, face.box)
         if not self.limits.allows(pose):
-            return FrameResult(Gate.LOOK_AT_CAMERA, t, face, pose, raw, None, emotions,
+            return FrameResult(Gate.LOOK_AT_CAMERA, t, face, pose, raw, None, None,
                                calibration=self._progress())  # fmt: skip
+        emotions = self._classify(frame, face)
         if self._calibration is not None:
             self._calibration.add(raw)
             if self._calibration.done:
@@ -207,7 +232,35 @@ class Analyzer:
         score = None
         if self.target is not None and self._calibration is None:
             score = compare(relative, self.target.relative, self.mirrored)
+            if emotions is not None:
+                score = blend(score, getattr(self.target, "emotion", None),
+                              self._emotion_probabilities(emotions), self.blend_weight)  # fmt: skip
         return FrameResult(Gate.OK, t, face, pose, raw, relative, emotions, score, self._progress())
+
+    def _clear(self, face: Face) -> bool:
+        """False when the layout lacks semantic points or a heatmap model's confidence in one
+        of the points used is below its ``min_confidence``."""
+        if not np.all(np.isfinite(face.points)):
+            return False
+        least = getattr(self.tracker.landmarker, "min_confidence", None)
+        if least is None or face.point_confidence is None:
+            return True
+        return bool(np.nanmin(point_confidence(face.point_confidence, face.layout)) >= least)
+
+    def _classify(self, frame: np.ndarray, face: Face) -> dict[str, float] | None:
+        if self.classifier is None:
+            return None
+        if self._emotions is None or self._since_classify + 1 >= self.classify_every:
+            self._emotions = self.classifier.classify(frame, face.box)
+            self._since_classify = 0
+            self.classifications += 1
+        else:
+            self._since_classify += 1
+        return self._emotions
+
+    def _emotion_probabilities(self, emotions: dict[str, float]) -> dict[str, float]:
+        mapping = getattr(self.classifier, "emotion_probabilities", None)
+        return mapping(emotions) if mapping is not None else emotions
 
     def _progress(self) -> float | None:
         return None if self._calibration is None else self._calibration.progress

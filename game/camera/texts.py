@@ -19,6 +19,8 @@ FACE_TEXT = {
     "no face": N_("I can't see you. Come in front of the camera!"),
     "look at the camera": N_("Look at the camera"),
 }
+# a user's landmark model unsure of the points (analysis Gate.UNCLEAR): the no-face sentence
+FACE_TEXT["unclear face"] = FACE_TEXT["no face"]
 
 
 def camera_message(state) -> str:

@@ -10,19 +10,36 @@ from pathlib import Path
 EMOTION_PRESETS = ("neutral", "joy", "sadness", "anger", "fear", "disgust", "surprise")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "analyze", help="faces, landmarks, features and head pose in an image or a video"
-    )
-    p.add_argument("input", help="an image file, a video file or a folder of images")
+def _model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--model",
         action="append",
         default=[],
         metavar="M.onnx",
-        help="an ONNX landmark model or emotion classifier with its sidecar M.onnx.json "
-        "(repeatable); a refused model falls back to the built-in dlib model",
+        help="a user ONNX model with its sidecar M.onnx.json (docs/analysis.md): a landmark "
+        "model (replaces dlib's 68 points), an emotion classifier (its probabilities are "
+        "reported and blended into the score) or a face detector; repeatable. A refused model "
+        "falls back to the built-in dlib path with a warning",
     )
+    p.add_argument(
+        "--detector",
+        metavar="M.onnx",
+        help='a user ONNX face detector (sidecar role "detector") instead of dlib\'s HOG '
+        "detector; falls back to HOG when refused or when it fails",
+    )
+    p.add_argument(
+        "--strict-models",
+        action="store_true",
+        help="exit with an error (status 2) when a --model or --detector is refused",
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "analyze", help="faces, landmarks, features and head pose in an image or a video"
+    )
+    p.add_argument("input", help="an image file, a video file or a folder of images")
+    _model_options(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--annotate", metavar="OUT.png", help="write the image with landmarks drawn")
     p.add_argument("--max-frames", type=int, default=0, help="videos: stop after N frames")
@@ -43,23 +60,29 @@ def register(sub: argparse._SubParsersAction) -> None:
             action="store_true",
             help="pair sides as in a mirrored webcam preview (default: an unmirrored photo)",
         )
-        q.add_argument("--model", action="append", default=[], metavar="M.onnx")
+        _model_options(q)
         q.add_argument("--json", action="store_true", help="print JSON")
         q.set_defaults(handler=run_score if name == "score" else run_match)
 
 
 # --- helpers ----------------------------------------------------------------------------------
-def _models(paths):
+def _models(args):
+    """(tracker, classifier, reports): the user models of ``--model``/``--detector``, each
+    refusal or guess printed once; ``--strict-models`` turns a refusal into an error."""
     import sys
 
     from analysis.faces import FaceTracker
-    from analysis.onnx_models import load_models
+    from analysis.onnx_models import load_user_models
+    from game.cli import CommandError
 
-    landmarker, classifier, messages = load_models([Path(p) for p in paths])
-    for m in messages:
-        print(f"warning: {m}", file=sys.stderr)
-    tracker = FaceTracker(landmarker=landmarker) if landmarker is not None else FaceTracker()
-    return tracker, classifier
+    models = load_user_models([Path(p) for p in args.model], getattr(args, "detector", None))
+    for r in models.reports:
+        if r.message:
+            print(f"warning: {r.message}", file=sys.stderr)
+    if models.refused and getattr(args, "strict_models", False):
+        raise CommandError(f"{len(models.refused)} model(s) refused (--strict-models)")
+    tracker = FaceTracker(detector=models.detector, landmarker=models.landmarker)
+    return tracker, models.classifier, [r.as_dict() for r in models.reports]
 
 
 def _face_result(path, tracker, classifier=None, neutral=None, target=None, mirrored=False):
@@ -184,7 +207,7 @@ def run_analyze(args: argparse.Namespace) -> int:
     from analysis.frames import is_image_path, load_image, open_source
     from analysis.pipeline import Analyzer, analyze_image
 
-    tracker, classifier = _models(args.model)
+    tracker, classifier, reports = _models(args)
     path = Path(args.input)
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file or folder")
@@ -197,7 +220,7 @@ def run_analyze(args: argparse.Namespace) -> int:
                 {"box": [round(float(v), 1) for v in f.box], "confidence": round(f.confidence, 3)}
                 for f in faces
             ]
-            info = {"input": str(path), "faces": len(faces), "all_faces": boxes}
+            info = {"input": str(path), "models": reports, "faces": len(faces), "all_faces": boxes}
             print(json.dumps({**info, **result.as_dict()}, indent=2))
         else:
             print(f"{path}: {len(faces)} face(s)")
@@ -218,7 +241,8 @@ def run_analyze(args: argparse.Namespace) -> int:
                 last, last_frame = result, frame
     seen = sum(r.face is not None for r in frames)
     if args.json:
-        print(json.dumps({"input": str(path), "frames": [r.as_dict() for r in frames]}))
+        print(json.dumps({"input": str(path), "models": reports,
+                          "frames": [r.as_dict() for r in frames]}))  # fmt: skip
     else:
         print(f"{path}: {len(frames)} frames, a face in {seen}, "
               f"{tracker.full_detections} full detections")  # fmt: skip
@@ -235,7 +259,7 @@ def run_analyze(args: argparse.Namespace) -> int:
 
 # --- score and match --------------------------------------------------------------------------
 def run_score(args: argparse.Namespace) -> int:
-    tracker, classifier = _models(args.model)
+    tracker, classifier, reports = _models(args)
     neutral = _neutral(args.neutral, tracker)
     _, presets, avatar = _character_and_presets(args.character)
     pose = _load_pose(args.pose, presets)
@@ -249,34 +273,65 @@ def run_score(args: argparse.Namespace) -> int:
     s = result.score
     if args.json:
         print(json.dumps({"image": args.image, "character": args.character, "pose": args.pose,
-                          "neutral": neutral.source, **s.as_dict()}, indent=2))  # fmt: skip
+                          "neutral": neutral.source, "models": reports,
+                          "target_emotion": target.emotion, **_emotions_json(result),
+                          **s.as_dict()}, indent=2))  # fmt: skip
     else:
         print(f"{args.image} as {args.pose!r} on {args.character}: {s.overall:.0f}/100")
+        if getattr(s, "weight", 0):
+            print(f"  geometry {s.geometry:.0f}, classifier p({s.emotion}) {s.probability:.2f}, "
+                  f"blend weight {s.weight:.2f}")  # fmt: skip
         print("  " + "  ".join(f"{a} {v:.0f}" for a, v in s.areas.items()))
         print(f"  hint: {s.hint.text if s.hint else 'a great match!'}")
+        _print_emotions(result)
     return 0
+
+
+def _emotions_json(result) -> dict:
+    if not result.emotions:
+        return {}
+    return {"emotions": {k: round(v, 4) for k, v in result.emotions.items()}}
+
+
+def _print_emotions(result) -> None:
+    if result.emotions:
+        top = sorted(result.emotions.items(), key=lambda kv: -kv[1])
+        print("  classifier: " + ", ".join(f"{k} {v:.2f}" for k, v in top))
+
+
+def _blended(score, target, classifier, emotions):
+    """``score`` with the classifier blended in where the target shows an emotion."""
+    if classifier is None or not emotions:
+        return score
+    from analysis.blend import DEFAULT_BLEND, blend
+
+    weight = classifier.spec.blend if classifier.spec.blend is not None else DEFAULT_BLEND
+    return blend(score, target.emotion, classifier.emotion_probabilities(emotions), weight)
 
 
 def run_match(args: argparse.Namespace) -> int:
     from analysis.scoring import compare
 
-    tracker, classifier = _models(args.model)
+    tracker, classifier, reports = _models(args)
     neutral = _neutral(args.neutral, tracker)
     _, presets, avatar = _character_and_presets(args.character)
     _, result = _face_result(args.image, tracker, classifier, neutral)
     _require_face(result, args.image)
+    targets = {name: avatar.target(pose, name) for name, pose in presets.items()}
     ranked = sorted(
-        ((name, compare(result.relative, avatar.target(pose, name).relative, args.mirrored))
-         for name, pose in presets.items()),
+        ((name, _blended(compare(result.relative, t.relative, args.mirrored), t, classifier,
+                         result.emotions)) for name, t in targets.items()),
         key=lambda item: -item[1].overall,
     )  # fmt: skip
     if args.json:
         print(json.dumps({"image": args.image, "character": args.character,
-                          "neutral": neutral.source,
+                          "neutral": neutral.source, "models": reports, **_emotions_json(result),
                           "ranking": [{"pose": n, **s.as_dict()} for n, s in ranked]}, indent=2))  # fmt: skip
     else:
         print(f"{args.image} on {args.character} (neutral: {neutral.source}):")
         for name, s in ranked:
             areas = "  ".join(f"{a} {v:3.0f}" for a, v in s.areas.items())
-            print(f"  {name:10s} {s.overall:5.1f}   {areas}")
+            extra = f"   (geometry {s.geometry:.0f})" if getattr(s, "weight", 0) else ""
+            print(f"  {name:10s} {s.overall:5.1f}   {areas}{extra}")
+        _print_emotions(result)
     return 0

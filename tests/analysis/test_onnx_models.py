@@ -256,9 +256,10 @@ def test_a_corrupt_model_file_is_refused(tmp_path):
 def test_without_a_sidecar_shapes_are_guessed_with_a_warning(landmark_model, caplog):
     path, _, template = landmark_model
     sidecar_path(path).unlink()
-    with caplog.at_level(logging.WARNING):
+    with caplog.at_level(logging.INFO):
         model = load_model(path)
     assert model.spec.guessed and model.layout == "wflw98"
+    assert "no sidecar; guessed a wflw98 landmark model" in model.spec.note
     assert "no sidecar; guessed a wflw98 landmark model" in caplog.text
 
 
