@@ -16,6 +16,8 @@ import time
 import cv2
 import numpy as np
 
+from bench import count
+
 
 def recorded_sequence(frames: int = 300) -> list[np.ndarray]:
     from skimage import data
@@ -55,7 +57,7 @@ def run() -> dict[str, float]:
     from analysis.pipeline import Analyzer
 
     cv2.setNumThreads(1)
-    frames = recorded_sequence()
+    frames = recorded_sequence(count(300, 12))
     analyzer = Analyzer(mirrored=True)
     analyzer.set_target(_target())
     # warm up (model load, first allocations) on a copy of the first frames

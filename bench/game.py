@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench import count
+
 os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -206,19 +208,19 @@ def compare_gl(repeat: int = 2) -> dict[str, float]:
 
 
 def run() -> dict[str, float | str]:
-    frame, backend, ready = frame_ms_drawing()
+    frame, backend, ready = frame_ms_drawing(count(90, 4))
     figures = {
         "game.frame_ms_drawing": frame,
         "game.render_backend": backend,
         "game.build_a_face_ready_s": ready,
-        "game.startup_s": startup_s(),
+        "game.startup_s": startup_s(count(3, 1)),
     }
-    figures.update(compare_gl())
+    figures.update(compare_gl(count(2, 1)))
     return figures
 
 
 if __name__ == "__main__":  # pragma: no cover
     if len(sys.argv) == 3 and sys.argv[1] == "--compare":
-        print(f"ms {_compare_one(sys.argv[2])}")
+        print(f"ms {_compare_one(sys.argv[2], count(40, 8))}")
     else:
         print(run())

@@ -30,7 +30,7 @@ import time
 
 import numpy as np
 
-from bench import median_ms
+from bench import count, median_ms, quick
 
 log = logging.getLogger(__name__)
 
@@ -141,6 +141,7 @@ def measure(renderer, character, camera, floor_renderer=None, frames: int = FRAM
     redraws off; default: ``renderer`` itself with incremental redraws switched off),
     interleaved (floor, frame, floor, …) so that load from other processes on the machine
     hits both alike."""
+    frames = count(frames)
     from engine.pose import Pose
 
     next_joints = stroke_frames(character)
@@ -213,7 +214,8 @@ def run() -> dict[str, float | str]:
         "render.load_avg_1min": round(os.getloadavg()[0], 2),
     }
     renderer = None
-    for label, target in TARGETS.items():
+    targets = {"10k": TARGETS["10k"]} if quick() else TARGETS
+    for label, target in targets.items():
         t0 = time.perf_counter()
         character = at_triangles(base, target)
         log.info(

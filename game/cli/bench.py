@@ -25,4 +25,5 @@ def run(args: argparse.Namespace) -> int:
     else:
         for key in sorted(figures):
             print(f"{key:32s} {figures[key]}")
-    return 0
+    # every figure is printed, but a group that failed (its "<group>.error") fails the command
+    return 1 if any(key.endswith(".error") for key in figures) else 0
