@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: play test lint format bench system venv docs screenshots contact-sheet clean
+.PHONY: play test lint format bench system venv docs screenshots contact-sheet clean mutants
 
 play: venv
 	$(BIN)/buildaface play $(ARGS)
@@ -27,6 +27,11 @@ format: venv
 
 bench: venv
 	SDL_VIDEODRIVER=offscreen $(BIN)/buildaface bench --json
+
+# plant known bugs one at a time in a copy of the tree and report which survive (tests/mutants.py,
+# docs/mutants.md); not part of `make test`: it takes minutes
+mutants: venv
+	SDL_VIDEODRIVER=offscreen $(BIN)/python -m tests.mutants --report docs/mutants.md
 
 # every game scene at 1280x720 and 1024x768, driven by synthetic pointer events (docs/game.md)
 screenshots: venv

@@ -1,0 +1,275 @@
+"""The mutation check (``make mutants``): plant known bugs, one at a time, in a copy of the tree
+and run the tests that should catch each; report the plants that survive.
+
+    python -m tests.mutants [--only ID ...] [--report docs/mutants.md] [--keep]
+
+Every plant is an exact text replacement (``old`` must occur exactly once in ``file``, else
+the plant is *stale*: the code moved and the plant needs updating) plus the test files or
+node ids relevant to it. The copy is the working tree's tracked and untracked files (not .venv,
+not ignored files); each plant runs ``pytest -x`` on its tests there, with bytecode caching
+off so a reverted plant can never leave a stale .pyc behind. The untouched copy runs every
+plant's tests first (the baseline): a plant counts only against tests that pass without it.
+
+Exit status: 0 when every plant is caught, 1 when one survives or is stale, 2 when the
+baseline fails. Not part of ``make test``: it runs each plant's tests (minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Plant:
+    id: str
+    what: str
+    file: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+PLANTS = (
+    Plant(
+        "tangent-beyond-p-aux",
+        "eq. 3.6: the 'nothing beyond p_aux' limit removed from tangent_project",
+        "engine/surface.py",
+        "keep = ~outward | (dist <= offset)",
+        "keep = ~outward | (dist <= np.inf)",
+        ("tests/engine/test_equations.py",),
+    ),
+    Plant(
+        "edit-points-floor",
+        "eq. 3.1: edit point indices truncated instead of rounded",
+        "engine/curve.py",
+        "return np.floor(exact + 0.5).astype(np.int64)",
+        "return np.floor(exact).astype(np.int64)",
+        ("tests/engine/test_equations.py",),
+    ),
+    Plant(
+        "hint-text-missing",
+        "a hint sentence missing from HINT_TEXTS (Portuguese would show 'Smile more')",
+        "game/camera/texts.py",
+        '    ("lip_corner_lift", 1, False, None): N_("Smile more"),\n',
+        "",
+        ("tests/game/test_mirror.py::test_every_hint_has_a_translatable_sentence",),
+    ),
+    Plant(
+        "timelines-set-null",
+        "timelines' foreign key ON DELETE SET NULL: a deleted child's timelines survive",
+        "game/storage/migrations.py",
+        """CREATE TABLE timelines (
+                id {pk},
+                child_id {ref} REFERENCES children(id) ON DELETE CASCADE,""",
+        """CREATE TABLE timelines (
+                id {pk},
+                child_id {ref} REFERENCES children(id) ON DELETE SET NULL,""",
+        ("tests/storage/test_storage.py",),
+    ),
+    Plant(
+        "time-to-success-none",
+        "a successful attempt without a matching score gets no time_to_success",
+        "game/storage/store.py",
+        "if success and time_to_success is None:",
+        "if False and time_to_success is None:",
+        ("tests/game/test_therapist.py",),
+    ),
+    Plant(
+        "log-warns-every-event",
+        "an unwritable interaction log retries (and warns) at every event",
+        "game/eventlog.py",
+        """                self._failed = True
+                log.warning("interaction log disabled""",
+        """                log.warning("interaction log disabled""",
+        ("tests/game/test_settings_log_sound.py",),
+    ),
+    Plant(
+        "webcam-close-no-join",
+        "WebcamSource.close leaves its thread running",
+        "analysis/frames.py",
+        "        self._thread.join(timeout=2.0)\n        self.state = SourceState.CLOSED",
+        "        self.state = SourceState.CLOSED",
+        ("tests/analysis/test_frames.py",),
+    ),
+    Plant(
+        "retarget-neutral",
+        "retarget draws every tile in the neutral pose",
+        "game/cli/render.py",
+        "        joints = _solve(character, pose)\n        tiles.append(",
+        "        joints = None\n        tiles.append(",
+        ("tests/render/test_cli.py::test_retarget_and_contact_sheet",),
+    ),
+    Plant(
+        "gif-fixed-delay",
+        "GIF frames get one rounded delay (15 fps plays at 16.7)",
+        "game/cli/render.py",
+        "            duration=delays,",
+        "            duration=int(round(1000 / args.fps)),",
+        ("tests/render/test_cli.py::test_a_gif_at_15_fps_plays_at_15_fps",),
+    ),
+    Plant(
+        "import-parts-ignored",
+        "imported characters' auto weights ignore their parts (pupils stretch)",
+        "content/package.py",
+        "                parts=parts,\n",
+        "                parts=None,\n",
+        ("tests/content/test_import.py",),
+    ),
+    Plant(
+        "import-parts-from-cwd",
+        "a setup's relative parts path resolved against the current folder",
+        "content/importer.py",
+        "file = file if file.is_absolute() else setup_path.parent / file",
+        "file = file",
+        ("tests/content/test_import.py",),
+    ),
+    Plant(
+        "render-may-import-game",
+        "engine/render/ may import game (its banned-api list loses 'game')",
+        "engine/render/ruff.toml",
+        '"game".msg = "lower layers never import game/ (DESIGN §1)."\n',
+        "",
+        ("tests/test_project.py",),
+    ),
+    Plant(
+        "bench-may-import-pygame",
+        "every bench module exempt from the layer rules",
+        "pyproject.toml",
+        '"bench/*.py" = ["T20"]',
+        '"bench/*.py" = ["T20", "TID251"]',
+        ("tests/test_project.py",),
+    ),
+    Plant(
+        "pin-fixed-salt",
+        "every PIN hashed with the same salt",
+        "game/security.py",
+        "salt = secrets.token_bytes(16) if salt is None else salt",
+        'salt = b"0123456789abcdef" if salt is None else salt',
+        ("tests/storage/test_security.py",),
+    ),
+)
+
+
+def _tree_files() -> list[str]:
+    out = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        check=True,
+    ).stdout
+    return [f for f in out.decode().split("\0") if f and (ROOT / f).is_file()]
+
+
+def copy_tree(dest: Path) -> None:
+    for rel in _tree_files():
+        target = dest / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / rel, target)
+
+
+def run_tests(copy: Path, tests, env) -> tuple[int, float, str]:
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
+        cwd=copy,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    tail = (proc.stdout + proc.stderr).strip().splitlines()[-3:]
+    return proc.returncode, time.perf_counter() - t0, " / ".join(tail)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tests.mutants", description=__doc__)
+    parser.add_argument("--only", nargs="*", default=[], help="plant ids (default: all)")
+    parser.add_argument("--report", type=Path, help="write the results as a Markdown table")
+    parser.add_argument("--keep", action="store_true", help="keep the copy of the tree")
+    args = parser.parse_args(argv)
+    plants = [p for p in PLANTS if not args.only or p.id in args.only]
+    unknown = set(args.only) - {p.id for p in PLANTS}
+    if unknown:
+        parser.error(f"no plant {', '.join(sorted(unknown))}")
+    copy = Path(tempfile.mkdtemp(prefix="buildaface-mutants-"))
+    cache = Path(tempfile.mkdtemp(prefix="buildaface-mutants-cache-"))
+    env = dict(
+        os.environ,
+        PYTHONPATH=str(copy),
+        PYTHONDONTWRITEBYTECODE="1",
+        SDL_VIDEODRIVER="offscreen",
+        SDL_AUDIODRIVER="dummy",
+        BUILDAFACE_CACHE_DIR=str(cache),
+    )
+    rows = []
+    try:
+        copy_tree(copy)
+        tests = sorted({t for p in plants for t in p.tests})
+        rc, secs, tail = run_tests(copy, tests, env)
+        print(f"baseline: {len(tests)} test targets, rc {rc} in {secs:.0f} s", flush=True)
+        if rc != 0:
+            print(f"the tests fail without any plant: {tail}", file=sys.stderr)
+            return 2
+        for plant in plants:
+            path = copy / plant.file
+            original = path.read_text(encoding="utf-8")
+            if original.count(plant.old) != 1:
+                rows.append(
+                    (
+                        plant,
+                        "stale",
+                        0.0,
+                        f"the text to replace occurs {original.count(plant.old)}×",
+                    )
+                )
+                print(f"{plant.id}: STALE", flush=True)
+                continue
+            path.write_text(original.replace(plant.old, plant.new), encoding="utf-8")
+            try:
+                rc, secs, tail = run_tests(copy, plant.tests, env)
+            finally:
+                path.write_text(original, encoding="utf-8")
+            verdict = "caught" if rc == 1 else "survived" if rc == 0 else f"error (rc {rc})"
+            rows.append((plant, verdict, secs, tail))
+            print(f"{plant.id}: {verdict.upper()} in {secs:.0f} s", flush=True)
+    finally:
+        if not args.keep:
+            shutil.rmtree(copy, ignore_errors=True)
+        shutil.rmtree(cache, ignore_errors=True)
+    caught = sum(1 for _, v, _, _ in rows if v == "caught")
+    print(f"{caught} of {len(rows)} plants caught")
+    if args.report:
+        lines = [
+            "# The mutation check (`make mutants`)",
+            "",
+            "Written by `python -m tests.mutants --report docs/mutants.md` (tests/mutants.py): each",
+            "plant is a known bug put into a copy of the tree, one at a time, with the tests that",
+            "should catch it run on that copy. *caught*: a test failed; *survived*: every test",
+            "passed with the bug in (a hole in the tests); *stale*: the planted text is no longer in",
+            "the code (update the plant). Add a plant for every bug a test should have caught.",
+            "",
+            f"Last run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+            f"{caught} of {len(rows)} plants caught.",
+            "",
+            "| plant | the bug | tests run | result |",
+            "|---|---|---|---|",
+            *(
+                f"| `{p.id}` | {p.what} | {', '.join(f'`{t}`' for t in p.tests)} | {v} |"
+                for p, v, _, _ in rows
+            ),
+        ]
+        args.report.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return 0 if caught == len(rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
