@@ -63,7 +63,8 @@ def emotion_label(emotion: str) -> str:
 
 
 def mode_label(mode: str) -> str:
-    labels = {"build": _("Build a face"), "mimic": _("Mimic"), "mirror": _("Mirror")}
+    labels = {"build": _("Build a face"), "mimic": _("Mimic"), "mirror": _("Mirror"),
+              "become": _("Become")}  # fmt: skip
     return labels.get(mode, mode)
 
 

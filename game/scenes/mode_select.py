@@ -94,4 +94,5 @@ class ModeSelectScene(UIScene):
 
 
 # The camera modes (mimic your picture, mirror) register their tiles on import.
+import game.scenes.become_tile  # noqa: E402, F401
 import game.scenes.camera_modes  # noqa: E402, F401

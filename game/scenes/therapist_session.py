@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pygame
 
+import game.scenes.become_tile  # noqa: F401  (registers the "become" icon)
 from game import i18n
 from game.i18n import _
 from game.reports import emotion_label, mode_label
@@ -22,7 +23,7 @@ EMOTION_ICONS = {
     "disgusted": "face_disgust",
     "neutral": "face_neutral",
 }
-MODE_ICONS = {"build": "draw_on_panel", "mimic": "face", "mirror": "camera"}
+MODE_ICONS = {"build": "draw_on_panel", "mimic": "face", "mirror": "camera", "become": "become"}
 # (field, lo, hi, step)
 SLIDERS = (("difficulty", 30, 95, 5), ("length_min", 5, 60, 5), ("idle_timeout_min", 1, 30, 1))
 

@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 # The play modes a session can include (game issue + analysis issue).
-MODES = ("build", "mimic", "mirror")
+MODES = ("build", "mimic", "mirror", "become")
 # The emotions the presets and the mimic/mirror modes use.
 EMOTIONS = ("happy", "sad", "angry", "surprised", "afraid", "disgusted", "neutral")
 LANGUAGES = ("en", "pt")

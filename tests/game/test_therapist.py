@@ -111,7 +111,7 @@ def test_full_therapist_flow(env, tmp_path):
     tap(app, "start")
     [session] = db.sessions(child.id)
     cfg = session.config
-    assert cfg.modes == ("build", "mirror") and "afraid" in cfg.emotions
+    assert cfg.modes == ("build", "mirror", "become") and "afraid" in cfg.emotions
     assert cfg.difficulty == 95 and cfg.photos_allowed
     runner = app.state["therapist_session"]
     assert runner.may_save_photos and app.top.name == "start"

@@ -1,0 +1,167 @@
+"""Become the character, driven headless: a file-backed source of real photos of one person
+(neutral, then a smile, then surprise, then nobody) stands in for the webcam and drives the
+real scene; time is driven through App.step. Needs the labelled photos in ../shared/data/faces
+(skipped with a message when they are absent) and the shipped characters."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.game.helpers import DT, tap_button
+
+FACES = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "faces"
+PHOTOS = {  # one person (George W. Bush in the labelled set): neutral, smile, surprise
+    "neutral": "George_W_Bush_0001.jpg",
+    "smile": "George_W_Bush_0006.jpg",
+    "surprise": "George_W_Bush_0003.jpg",
+}
+SEGMENT = 45  # frames per photo (0.75 s at the game's 60 updates a second)
+
+
+def photo_frame(name: str) -> np.ndarray:
+    """The photo on a 640×480 'webcam' frame (the face at about webcam size)."""
+    import cv2
+
+    img = cv2.imread(str(FACES / "images" / PHOTOS[name]))
+    assert img is not None, PHOTOS[name]
+    img = cv2.resize(img, (400, 400), interpolation=cv2.INTER_CUBIC)
+    frame = np.full((480, 640, 3), 128, np.uint8)
+    frame[40:440, 120:520] = img
+    return frame
+
+
+@pytest.fixture(scope="module")
+def frames():
+    if not (FACES / "labels.csv").exists():
+        pytest.skip(f"the labelled photos are not at {FACES} (needed for this test)")
+    return {name: photo_frame(name) for name in PHOTOS}
+
+
+@pytest.fixture
+def bapp(make_app):
+    from game.app import CharacterProvider
+
+    app = make_app(provider=CharacterProvider())
+    app.state["character"] = "boy"
+    return app
+
+
+def sequence(frames, *names, n=SEGMENT):
+    out = []
+    for name in names:
+        out += [frames[name] if name != "nobody" else np.full((480, 640, 3), 150, np.uint8)] * n
+    return out
+
+
+def become(app, source, **kw):
+    from game.scenes.become import BecomeScene
+
+    scene = app.push(BecomeScene(app, threaded=False, source=source, **kw))
+    app.step(DT)
+    return scene
+
+
+def run(app, frames_count):
+    for _ in range(frames_count):
+        app.step(DT)
+
+
+def moved(scene, name):
+    rig = scene.character.rig
+    i = rig.joint_index[name]
+    return scene.performer.joints[i] - rig.neutral[i]
+
+
+def test_the_avatar_follows_a_real_face(bapp, frames):
+    from analysis.frames import ArraySource
+
+    src = ArraySource(
+        sequence(frames, "neutral", "smile", "surprise") + sequence(frames, "nobody", n=120)
+    )
+    scene = become(bapp, src)
+    assert scene.stage == "calibrate" and scene.status_text() == "Make a calm face"
+    run(bapp, SEGMENT - 2)
+    assert scene.calibration.done and scene.performer.neutral_source == "calibrated"
+    assert scene.stage == "play" and scene.performer.face_seen
+    size = scene.character.rig.size
+    # the calm face: the avatar stays close to its neutral
+    assert np.abs(scene.performer.joints - scene.character.rig.neutral).max() < 0.02 * size
+    run(bapp, SEGMENT)  # the smile
+    for corner in ("mouth_corner_R", "mouth_corner_L"):
+        assert moved(scene, corner)[1] > 0.02 * size, corner
+    run(bapp, SEGMENT)  # surprise
+    assert moved(scene, "lip_lower_mid")[1] < -0.03 * size  # the mouth opens
+    assert moved(scene, "chin")[1] < -0.01 * size
+    for brow in ("brow_R_mid", "brow_L_mid"):
+        assert moved(scene, brow)[1] > 0.01 * size, brow  # the brows rise
+    # nobody in front of the camera: a kind message, and the avatar eases back to neutral
+    run(bapp, 6)
+    assert scene.status_text() == "I can't see you. Come in front of the camera!"
+    assert not scene.performer.face_seen
+    early = np.abs(scene.performer.joints - scene.character.rig.neutral).max()
+    assert early > 0.005 * size  # easing, not snapping
+    run(bapp, 100)  # 1.7 s
+    assert scene.performer.at_rest
+    assert np.abs(scene.performer.joints - scene.character.rig.neutral).max() < 1e-9
+    kinds = [e["kind"] for e in bapp.event_log.events]
+    assert "calibrated" in kinds
+
+
+def test_skipping_the_calm_face_keeps_the_fitted_neutral(bapp, frames):
+    from analysis.frames import ArraySource
+
+    scene = become(bapp, ArraySource(sequence(frames, "smile")))
+    tap_button(bapp, scene, "skip_calibration")
+    run(bapp, 20)
+    assert scene.stage == "play" and scene.performer.neutral_source == "prior"
+    assert moved(scene, "mouth_corner_R")[1] > 0.02 * scene.character.rig.size
+
+
+def test_recording_opens_build_a_face_with_keys_that_solve_on_every_character(bapp, frames):
+    import content
+    from analysis.frames import ArraySource
+    from engine.solve import solve
+    from engine.timeline import load_timeline
+    from game.scenes.build_a_face import BuildAFaceScene
+
+    seq = sequence(frames, "neutral", "smile") + sequence(frames, "smile", "surprise", n=90)
+    scene = become(bapp, ArraySource(seq + sequence(frames, "neutral", n=240)))
+    run(bapp, SEGMENT + 5)
+    assert scene.stage == "play"
+    tap_button(bapp, scene, "record")
+    assert scene.stage == "countdown"
+    run(bapp, 178)
+    assert scene.stage == "countdown" and scene.countdown.number == 1
+    run(bapp, 4)
+    assert scene.stage == "record"
+    run(bapp, 150)  # 2.5 s of smile → surprise
+    tap_button(bapp, scene, "record")  # stop
+    face = bapp.top
+    assert isinstance(face, BuildAFaceScene)
+    take = scene.take
+    assert 3 <= len(take.keys) <= min(face.strip.capacity(), 4 * 2.6 + 1)
+    assert [round(k.time, 3) for k in take.keys] == sorted(round(k.time, 3) for k in take.keys)
+    gaps = np.diff([k.time for k in take.keys])
+    assert gaps.min() >= 0.25 - 1e-9
+    # the keys open as the timeline, each a normal editable pose
+    assert len(face.keys) == len(take.keys)
+    assert [k.ease for k in face.keys] == ["linear"] * len(take.keys)
+    saved = sorted((bapp.data_dir / "timelines").glob("take-*.json"))
+    assert len(saved) == 1 and len(load_timeline(saved[0]).keys) == len(take.keys)
+    # the take moves: its keys differ (a smile, a surprise), and the mouth opens in some key
+    rig = scene.character.rig
+    lip = rig.joint_index["lip_lower_mid"]
+    drops = [solve(rig, k.pose)[lip, 1] - rig.neutral[lip, 1] for k in take.keys]
+    assert min(drops) < -0.03 * rig.size
+    for cid in content.shipped_ids():
+        other = content.load_character(cid).rig
+        for k in take.keys:
+            j = solve(other, k.pose)
+            assert np.all(np.isfinite(j)) and j.shape == other.neutral.shape
+    face.editor.load_pose(face.keys[1].pose)  # editable: the editor takes it as it is
+    assert face.editor.pose.same(face.keys[1].pose)
+    ends = [e for e in bapp.event_log.events if e["kind"] == "become_record_end"]
+    assert ends and ends[0]["keys"] == len(take.keys)
