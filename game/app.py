@@ -477,6 +477,9 @@ class App:
             first -= 1
         for scene in self.scenes[max(first, 0) :]:
             scene.draw(self.screen)
+        indicator = getattr(self, "storage_indicator", None)  # game/scenes/therapist.py
+        if indicator is not None:
+            indicator(self.screen)
         self._draw_corner_hint()
         self.frames += 1
 

@@ -30,15 +30,29 @@ log = logging.getLogger(__name__)
 PAGE = 7  # child tiles per page (plus the "new child" tile)
 
 
-def install(app, storage=None):
-    """Connect ``app`` to ``storage`` (opened here when None). Returns the storage or None."""
+# The game's own connection runs on the game loop's thread: a write waits at most this long
+# for a lock another program holds (then a calm "cannot be reached" line). The child's play is
+# written by the writer thread, on its own connection, which waits and retries as long as needed.
+GAME_BUSY_TIMEOUT_S = 0.1
+WRITER_BUSY_TIMEOUT_S = 2.0  # then the writer reports "unavailable" and retries
+
+
+def install(app, storage=None, background: bool | None = None):
+    """Connect ``app`` to ``storage`` (opened here when None). Returns the storage or None.
+
+    ``background`` (default: when the storage is opened here, as the game does): the
+    interaction log, attempts and photos are written by a writer thread
+    (game/storage/writer.py); otherwise at once, on the caller's thread (tests, tools)."""
     from game.storage import StorageError, open_storage
     from game.storage.eventlog import StorageEventLog
+    from game.storage.writer import BackgroundWriter
 
     app.storage_error = ""
+    if background is None:
+        background = storage is None
     if storage is None:
         try:
-            storage = open_storage(data_dir=app.data_dir)
+            storage = open_storage(data_dir=app.data_dir, busy_timeout=GAME_BUSY_TIMEOUT_S)
         except StorageError as exc:
             log.warning("therapist area without a database: %s", exc)
             app.storage_error = str(exc)
@@ -46,7 +60,13 @@ def install(app, storage=None):
     app.storage = storage
     if storage is not None:
         old = app.event_log
-        app.event_log = StorageEventLog(storage, app.wall_clock)
+        writer = (
+            BackgroundWriter(lambda: storage.companion(WRITER_BUSY_TIMEOUT_S))
+            if background
+            else None
+        )
+        app.event_log = StorageEventLog(storage, app.wall_clock, writer=writer)
+        app.storage_indicator = types.MethodType(draw_storage_indicator, app)
         try:
             old.close()
         except OSError as exc:
@@ -59,6 +79,22 @@ def install(app, storage=None):
 
     app.open_pin_pad = types.MethodType(open_pin_pad, app)
     return storage
+
+
+def draw_storage_indicator(app, surface) -> None:
+    """A small grown-ups' sign (an orange dot in the bottom-left corner) while the child's
+    play waits in memory for the database (full disk, a lock held by another program, a
+    server away); the reason is in the log and the therapist area."""
+    writer = getattr(getattr(app, "event_log", None), "writer", None)
+    if writer is None or not writer.unavailable:
+        return
+    h = surface.get_height()
+    c = (12, h - 12)  # in the very corner, clear of every scene's buttons
+    theme.circle(surface, c, 9, theme.PANEL)
+    theme.circle(surface, c, 6, STORAGE_WAIT_COLOR)
+
+
+STORAGE_WAIT_COLOR = (232, 150, 60)
 
 
 def check_pin(app, digits: str) -> bool:

@@ -136,21 +136,40 @@ _FIRST_TABLES = frozenset(
 )
 
 
+def _unavailable(path, exc: sqlite3.Error) -> StorageUnavailable:
+    """A friendly StorageUnavailable for a failing SQLite call (full disk, held lock, I/O)."""
+    text = str(exc)
+    if "full" in text:
+        why = "the disk is full"
+    elif "locked" in text or "busy" in text:
+        why = "another program holds the database's write lock"
+    else:
+        why = text
+    err = StorageUnavailable(f"{path}: {why} ({text})")
+    err.__cause__ = exc
+    return err
+
+
 class SqliteBackend(Backend):
+    """``busy_timeout``: how long a write waits for another program's lock before giving up
+    with StorageUnavailable (the game's own connection uses a short one: it runs on the game
+    loop's thread; the writer thread's connection a long one)."""
+
     dialect = "sqlite"
 
-    def __init__(self, path: Path) -> None:
-        self.path = Path(path)
+    def __init__(self, path: Path, busy_timeout: float = 15.0) -> None:
+        self.path = Path(path).absolute()
         self.description = str(self.path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         self._lock = threading.RLock()
         self._depth = 0
+        self.busy_timeout = float(busy_timeout)
         try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
             self._con = sqlite3.connect(
-                self.path, isolation_level=None, check_same_thread=False, timeout=15
+                self.path, isolation_level=None, check_same_thread=False, timeout=busy_timeout
             )
             self._con.execute("PRAGMA foreign_keys = ON")
-            self._con.execute("PRAGMA busy_timeout = 15000")
+            self._con.execute(f"PRAGMA busy_timeout = {int(busy_timeout * 1000)}")
             mode = self._con.execute("PRAGMA journal_mode = WAL").fetchone()[0]
             if mode.lower() != "wal":
                 log.warning("%s: WAL journal unavailable (got %s)", self.path, mode)
@@ -158,21 +177,37 @@ class SqliteBackend(Backend):
             self._con.execute("PRAGMA secure_delete = ON")
             if self._con.execute("PRAGMA application_id").fetchone()[0] == 0:
                 self._con.execute(f"PRAGMA application_id = {SQLITE_APPLICATION_ID}")
+        except sqlite3.OperationalError as exc:
+            raise _unavailable(self.path, exc) from exc
         except sqlite3.DatabaseError as exc:
             raise DatabaseCorrupt(self.path, f"it cannot be opened ({exc})") from exc
+        except OSError as exc:
+            raise StorageUnavailable(f"{self.path}: {exc.strerror or exc}") from exc
 
     def execute(self, sql: str, params: Sequence[Any] = ()) -> list[tuple]:
         with self._lock:
             try:
                 return self._con.execute(sql, tuple(params)).fetchall()
-            except sqlite3.OperationalError as exc:
-                if "locked" in str(exc) or "disk" in str(exc):
-                    raise StorageUnavailable(f"{self.path}: {exc}") from exc
+            except sqlite3.IntegrityError:
                 raise
+            except sqlite3.DatabaseError as exc:
+                raise _unavailable(self.path, exc) from exc
 
     def executemany(self, sql: str, rows: Sequence[Sequence[Any]]) -> None:
         with self._lock:
-            self._con.executemany(sql, [tuple(r) for r in rows])
+            try:
+                self._con.executemany(sql, [tuple(r) for r in rows])
+            except sqlite3.IntegrityError:
+                raise
+            except sqlite3.DatabaseError as exc:
+                raise _unavailable(self.path, exc) from exc
+
+    def _rollback(self) -> None:
+        try:
+            if self._con.in_transaction:
+                self._con.execute("ROLLBACK")
+        except sqlite3.Error as exc:  # the connection rolls back when it can
+            log.warning("%s: rollback failed: %s", self.path, exc)
 
     @contextlib.contextmanager
     def transaction(self) -> Iterator[None]:
@@ -184,25 +219,41 @@ class SqliteBackend(Backend):
                 finally:
                     self._depth -= 1
                 return
-            self._con.execute("BEGIN IMMEDIATE")
+            try:
+                self._con.execute("BEGIN IMMEDIATE")
+            except sqlite3.DatabaseError as exc:
+                raise _unavailable(self.path, exc) from exc
             self._depth = 1
             try:
                 yield
             except BaseException:
                 self._depth = 0
-                self._con.execute("ROLLBACK")
+                self._rollback()
                 raise
             self._depth = 0
-            self._con.execute("COMMIT")
+            try:
+                self._con.execute("COMMIT")
+            except sqlite3.DatabaseError as exc:  # full disk at commit: nothing was written
+                self._rollback()
+                raise _unavailable(self.path, exc) from exc
 
     def tables(self) -> set[str]:
         rows = self.execute("SELECT name FROM sqlite_master WHERE type='table'")
         return {r[0] for r in rows if not r[0].startswith("sqlite_")}
 
-    def checkpoint(self) -> None:
-        """Fold the WAL into the main file and truncate it (after deleting a child)."""
+    def checkpoint(self) -> bool:
+        """Fold the WAL into the main file and truncate it (after deleting a child). False
+        when another connection's reader kept part of the log in use (try again later)."""
         with self._lock:
-            self._con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+            try:
+                busy = self._con.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()[0]
+            except sqlite3.DatabaseError as exc:
+                raise _unavailable(self.path, exc) from exc
+            return not busy
+
+    def companion(self, busy_timeout: float = 15.0) -> SqliteBackend:
+        """A second connection to the same file (the writer thread's)."""
+        return SqliteBackend(self.path, busy_timeout)
 
     def close(self) -> None:
         with self._lock:
@@ -253,15 +304,17 @@ def redact_url(url: str) -> str:
 class PostgresBackend(Backend):
     dialect = "postgresql"
 
-    def __init__(self, url: str, connect_timeout: float = 10.0) -> None:
+    def __init__(self, url: str, connect_timeout: float = 10.0, lock_timeout: float = 15.0) -> None:
         psycopg = _psycopg()
         self.url = url
         self.description = redact_url(url)
         self._lock = threading.RLock()
         self._psycopg = psycopg
         self._timeout = max(1, int(connect_timeout))
+        self.lock_timeout = float(lock_timeout)
         self._con = None
         self._shut = False
+        self._failed_at: float | None = None
         self._connect()
         self.schema = self.execute("SELECT current_schema()")[0][0]
         if self.schema is None:
@@ -269,15 +322,26 @@ class PostgresBackend(Backend):
                 f"{self.description}: no schema to create tables in (check search_path)"
             )
 
+    RECONNECT_PAUSE_S = 5.0  # after a failed reconnect, fail at once for this long
+
     def _connect(self) -> None:
         try:
             self._con = self._psycopg.connect(
                 self.url, autocommit=True, connect_timeout=self._timeout
             )
+            # A lock held by another program makes a statement fail after lock_timeout
+            # (StorageUnavailable) instead of waiting for ever.
+            self._con.execute(f"SET lock_timeout = {int(self.lock_timeout * 1000)}")
         except self._psycopg.Error as exc:
+            self._failed_at = time.monotonic()
             raise StorageUnavailable(
                 f"cannot reach the database {self.description}: {str(exc).strip()}"
             ) from exc
+        self._failed_at = None
+
+    def companion(self, busy_timeout: float = 15.0) -> PostgresBackend:
+        """A second connection to the same database (the writer thread's)."""
+        return PostgresBackend(self.url, self._timeout, lock_timeout=busy_timeout)
 
     def _ensure(self) -> None:
         """Reconnect after the server or the network dropped the connection (the statement
@@ -285,6 +349,11 @@ class PostgresBackend(Backend):
         if self._shut:
             raise StorageError(f"{self.description}: the storage was closed")
         if self._con is None or self._con.closed or self._con.broken:
+            if (
+                self._failed_at is not None
+                and time.monotonic() - self._failed_at < self.RECONNECT_PAUSE_S
+            ):
+                raise StorageUnavailable(f"cannot reach the database {self.description}")
             log.warning("%s: connection lost, reconnecting", self.description)
             self._connect()
 

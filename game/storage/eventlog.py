@@ -2,22 +2,23 @@
 (``record(kind, **fields)``, ``close()``), with each event tied to the current child, session
 and attempt so the progress report can count the effort measures per pose.
 
-Every event is committed when recorded (``batch=1``), like the JSON-lines log flushes every
-line; a larger ``batch`` trades at most that many events for fewer commits. A failing database
-never stops the game: the events are kept in memory (up to ``max_pending``) and written at the
-next successful call; a warning is logged once.
+Every event is handed to the writer when recorded (``batch=1``), like the JSON-lines log
+flushes every line; a larger ``batch`` trades at most that many events for fewer commits. The
+writer (game/storage/writer.py) writes at once (SyncWriter, the default) or on its own thread
+(BackgroundWriter, the game). A failing database never stops the game: the events wait in
+memory (up to the writer's ``max_events``) and are written when the database is back; a
+warning is logged once. Events of a child deleted meanwhile are dropped (counted).
 """
 
 from __future__ import annotations
 
 import logging
-import sqlite3
 from collections.abc import Callable
 from typing import Any
 
 from game.eventlog import _plain
-from game.storage.errors import StorageError
 from game.storage.store import Storage
+from game.storage.writer import Job, SyncWriter, WriteQueue, resolve
 
 log = logging.getLogger(__name__)
 
@@ -26,28 +27,6 @@ log = logging.getLogger(__name__)
 REDACTED_SCENES = frozenset({"pin_pad", "therapist_pin", "therapist_name"})
 # Taps of the grown-ups (PIN pad, therapist area) never count as the child's effort.
 GROWN_UP_SCENE_PREFIXES = ("pin_pad", "therapist", "grownups")
-
-
-def _driver_errors() -> tuple[type[BaseException], ...]:
-    errors: tuple[type[BaseException], ...] = (StorageError, sqlite3.Error, OSError)
-    try:
-        import psycopg
-
-        errors += (psycopg.Error,)
-    except ImportError:  # pragma: no cover - psycopg is a declared dependency
-        pass
-    return errors
-
-
-def _integrity_errors() -> tuple[type[BaseException], ...]:
-    errors: tuple[type[BaseException], ...] = (sqlite3.IntegrityError,)
-    try:
-        import psycopg
-
-        errors += (psycopg.IntegrityError,)
-    except ImportError:  # pragma: no cover
-        pass
-    return errors
 
 
 class StorageEventLog:
@@ -63,8 +42,10 @@ class StorageEventLog:
         attempt_id: int | None = None,
         batch: int = 1,
         max_pending: int = 10_000,
+        writer: WriteQueue | None = None,
     ) -> None:
         self.storage = storage
+        self.writer = writer if writer is not None else SyncWriter(storage)
         self.clock = clock
         self.child_id = child_id
         self.session_id = session_id
@@ -73,9 +54,7 @@ class StorageEventLog:
         self.max_pending = max_pending
         self._pending: list[dict[str, Any]] = []
         self._warned = False
-        self._errors = _driver_errors()
-        self._integrity = _integrity_errors()
-        self.dropped = 0
+        self._dropped = 0
 
     def bind(self, **ids: int | None) -> None:
         """Set the current ``child_id`` / ``session_id`` / ``attempt_id`` (None clears)."""
@@ -105,35 +84,38 @@ class StorageEventLog:
         if len(self._pending) > self.max_pending:
             drop = len(self._pending) - self.max_pending
             del self._pending[:drop]
-            self.dropped += drop
+            self._dropped += drop
         if len(self._pending) >= self.batch:
             self.flush()
 
     def flush(self) -> bool:
-        """Write the pending events; False (and they stay pending) when the database fails."""
-        if not self._pending:
-            return True
-        try:
-            self.storage.log_events(self._pending)
-        except self._integrity as exc:
-            # The child, session or attempt is gone (deleted meanwhile): these events belong
-            # to nobody any more; drop them rather than block every later write.
-            log.warning("interaction log: %d event(s) dropped: %s", len(self._pending), exc)
-            self.dropped += len(self._pending)
-            self._pending.clear()
-            return False
-        except self._errors as exc:
-            if not self._warned:
-                log.warning("interaction log: database write failed, keeping events: %s", exc)
-                self._warned = True
-            return False
-        self._pending.clear()
-        self._warned = False
-        return True
+        """Hand the pending events to the writer; False when they wait in memory (the
+        database cannot take them right now: they are written when it is back)."""
+        if self._pending:
+            batch, self._pending = self._pending, []
+
+            def write(storage) -> int:
+                rows = [
+                    {
+                        **e,
+                        **{k: resolve(e.get(k)) for k in ("child_id", "session_id", "attempt_id")},
+                    }
+                    for e in batch
+                ]
+                return storage.log_events(rows)
+
+            self.writer.submit(Job(write, f"{len(batch)} interaction event(s)", events=len(batch)))
+        return not self.writer.backlog
 
     @property
     def pending(self) -> int:
-        return len(self._pending)
+        """Events not in the database yet (waiting here or in the writer's queue)."""
+        return len(self._pending) + self.writer.queued_events
+
+    @property
+    def dropped(self) -> int:
+        return self._dropped + self.writer.dropped_events
 
     def close(self) -> None:
         self.flush()
+        self.writer.close()

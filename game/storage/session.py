@@ -3,7 +3,9 @@
 The therapist area starts one (``app.state["therapist_session"]``); a game mode then calls
 ``begin_attempt`` when the child starts a pose, ``score`` for each score it computes, and
 ``end_attempt`` when the pose is done (or the child moves on). Attempts are durable per the
-storage rules: a crash loses at most the attempt in progress.
+storage rules: a crash loses at most the attempt in progress. Every write goes through the
+interaction log's writer (game/storage/writer.py): in the game, a thread of its own, so a full
+disk, a held lock or a server that went away never stops or freezes the child's game.
 """
 
 from __future__ import annotations
@@ -11,10 +13,11 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
-from game.storage.errors import PhotoNotAllowed, StorageError
+from game.storage.errors import PhotoNotAllowed
 from game.storage.eventlog import StorageEventLog
 from game.storage.models import Attempt, Child, PhotoInfo, ScoreSample, Session, SessionConfig
 from game.storage.store import Storage
+from game.storage.writer import AttemptRef, Job, SyncWriter, WriteQueue
 
 log = logging.getLogger(__name__)
 
@@ -27,13 +30,19 @@ class SessionRunner:
         session: Session,
         event_log: StorageEventLog | None,
         clock: Callable[[], float],
+        writer: WriteQueue | None = None,
     ) -> None:
         self.storage = storage
+        # One ordered queue with the interaction log's, so an attempt's events never reach
+        # the database before the attempt.
+        if writer is None:
+            writer = getattr(event_log, "writer", None) or SyncWriter(storage)
+        self.writer = writer
         self.child = child
         self.session = session
         self.event_log = event_log
         self.clock = clock
-        self.attempt: Attempt | None = None
+        self.attempt: AttemptRef | None = None
         self._scores: list[ScoreSample] = []
         self._matched_at: float | None = None
         self.ended = False
@@ -73,26 +82,34 @@ class SessionRunner:
 
     def begin_attempt(
         self, mode: str, emotion: str | None = None, target_pose: str | None = None
-    ) -> Attempt | None:
-        """Start an attempt; None (and a warning) when the database cannot be written: the
-        child plays on, that attempt is simply not recorded."""
+    ) -> AttemptRef | Attempt | None:
+        """Start an attempt. Its row is written through the writer (at once with the sync
+        writer: the Attempt is returned; by the game's writer thread: an AttemptRef whose id
+        is filled in when written). A database that cannot be written never stops the
+        child: the attempt waits in memory and is written when the database is back."""
         if self.attempt is not None:
             self.end_attempt(status="abandoned")
         if self.event_log is not None:
             self.event_log.flush()
-        try:
-            self.attempt = self.storage.start_attempt(
-                self.session.id, mode, emotion, target_pose, now=self.clock()
-            )
-        except StorageError as exc:
-            log.warning("attempt not recorded: %s", exc)
-            self.attempt = None
-            return None
+        ref = AttemptRef(mode, emotion, target_pose, self.clock())
+        session_id = self.session.id
+
+        def write(storage) -> Attempt:
+            a = storage.start_attempt(session_id, mode, emotion, target_pose, now=ref.started_at)
+            ref.id = a.id
+            return a
+
+        def lost(exc) -> None:
+            ref.lost = True
+
+        job = Job(write, f"attempt {mode}", on_lost=lost)
+        self.writer.submit(job)
+        self.attempt = ref
         self._scores = []
         self._matched_at = None
         if self.event_log is not None:
-            self.event_log.bind(attempt_id=self.attempt.id)
-        return self.attempt
+            self.event_log.bind(attempt_id=ref)
+        return job.result if job.result is not None else ref
 
     def score(
         self,
@@ -120,7 +137,8 @@ class SessionRunner:
         """Finish the attempt in progress. ``success`` defaults to "a score reached the
         difficulty" (build mode without scores: pass it explicitly). ``time_to_success``:
         the game's own measure when it has one (else the first recorded matching score's
-        time, else the attempt's duration)."""
+        time, else the attempt's duration). Returns the stored Attempt when it was written
+        at once (the sync writer), else None (the writer thread stores it)."""
         if self.attempt is None:
             return None
         if self.event_log is not None:
@@ -129,28 +147,37 @@ class SessionRunner:
         ok = matched if success is None else bool(success)
         tts = time_to_success if time_to_success is not None else self._matched_at
         tts = tts if ok else None
-        try:
-            done = self.storage.finish_attempt(
-                self.attempt.id,
-                success=ok,
-                now=self.clock(),
-                scores=self._scores,
-                time_to_success=tts,
-                status=status,
+        ref, scores, ended = self.attempt, list(self._scores), self.clock()
+
+        def write(storage) -> Attempt | None:
+            if ref.id is None:  # its start was refused for good: nothing to finish
+                return None
+            return storage.finish_attempt(
+                ref.id, success=ok, now=ended, scores=scores, time_to_success=tts, status=status
             )
-        except StorageError as exc:
-            log.warning("attempt not saved: %s", exc)
-            done = None
+
+        job = Job(write, f"result of attempt {ref.mode}")
+        self.writer.submit(job)
         self.attempt = None
         self._scores = []
         if self.event_log is not None:
             self.event_log.bind(attempt_id=None)
-        return done
+        return job.result
 
-    def save_photo(self, png: bytes, note: str = "") -> PhotoInfo:
+    def save_photo(self, png: bytes, note: str = "") -> PhotoInfo | None:
+        """Keep a photo (only when the session and the child allow it); written through the
+        writer like the rest (None when it is not stored yet)."""
         if not self.may_save_photos:
             raise PhotoNotAllowed("photos may not be saved in this session")
-        return self.storage.save_photo(self.child.id, png, note, now=self.clock())
+        child_id, now = self.child.id, self.clock()
+        job = Job(lambda st: st.save_photo(child_id, png, note, now=now), "photo")
+        self.writer.submit(job)
+        return job.result
+
+    @property
+    def storage_problem(self) -> str:
+        """Why writes are waiting in memory ("" when everything is stored)."""
+        return self.writer.unavailable
 
     def end(self) -> Session:
         if self.attempt is not None:
@@ -160,8 +187,7 @@ class SessionRunner:
             self.event_log.flush()
             self.event_log.bind(child_id=None, session_id=None, attempt_id=None)
         self.ended = True
-        try:
-            return self.storage.end_session(self.session.id, now=self.clock())
-        except StorageError as exc:
-            log.warning("session end not recorded: %s", exc)
-            return self.session
+        session_id, now = self.session.id, self.clock()
+        job = Job(lambda st: st.end_session(session_id, now=now), "end of the session")
+        self.writer.submit(job)
+        return job.result if job.result is not None else self.session

@@ -137,12 +137,20 @@ class Storage:
     Create it with :func:`open_storage`. ``set_aside`` is not None when a damaged or foreign
     database file was moved out of the way at start (show ``set_aside.detail`` to the user)."""
 
-    def __init__(self, backend: Backend, set_aside: SetAside | None = None) -> None:
+    def __init__(
+        self, backend: Backend, set_aside: SetAside | None = None, *, prepare: bool = True
+    ) -> None:
         self.backend = backend
         self.set_aside = set_aside
         self.interrupted_attempts = 0
-        self._migrate()
-        self._recover()
+        if prepare:  # a companion connection skips these: the first one did them
+            self._migrate()
+            self._recover()
+
+    def companion(self, busy_timeout: float = 15.0) -> Storage:
+        """A second connection to the same database, already migrated (no recovery pass: it
+        would mark this process's own attempts interrupted). The writer thread uses one."""
+        return Storage(self.backend.companion(busy_timeout), prepare=False)
 
     # ------------------------------------------------------------------------- lifecycle
 
@@ -703,7 +711,11 @@ def default_db_path(data_dir: Path | None = None) -> Path:
 
 
 def open_storage(
-    url: str | None = None, *, data_dir: Path | None = None, target_version: int = LATEST
+    url: str | None = None,
+    *,
+    data_dir: Path | None = None,
+    target_version: int = LATEST,
+    busy_timeout: float = 15.0,
 ) -> Storage:
     """Open (creating and migrating as needed) the game's database.
 
@@ -711,10 +723,12 @@ def open_storage(
     plain path; default ``$BUILDAFACE_DB_URL``, else ``buildaface.db`` in the user data dir.
     A damaged or foreign SQLite file is moved aside (``Storage.set_aside`` says where) and a
     fresh database is created; a foreign PostgreSQL schema is refused, untouched.
-    ``target_version`` < latest exists for the migration tests."""
+    ``target_version`` < latest exists for the migration tests. ``busy_timeout``: seconds a
+    write waits for a lock another program holds before StorageUnavailable (the game's own
+    connection, on the game loop's thread, uses a short one)."""
     url = url if url is not None else os.environ.get(ENV_DB_URL) or None
     if _is_postgres(url):
-        backend = PostgresBackend(url)
+        backend = PostgresBackend(url, lock_timeout=busy_timeout)
         try:
             backend.check_ours()
             return _make(backend, None, target_version)
@@ -732,7 +746,7 @@ def open_storage(
         log.warning(
             "%s; it was moved to %s (nothing deleted) and a new database was started", exc, target
         )
-    backend = SqliteBackend(path)
+    backend = SqliteBackend(path, busy_timeout)
     try:
         return _make(backend, moved, target_version)
     except BaseException:
@@ -747,7 +761,7 @@ def _is_postgres(url: str | None) -> bool:
 def _sqlite_path(url: str | None, data_dir: Path | None) -> Path:
     if not url:
         return default_db_path(data_dir)
-    return Path(url.removeprefix("sqlite:///") if url.startswith("sqlite:///") else url)
+    return Path(url.removeprefix("sqlite:///") if url.startswith("sqlite:///") else url).absolute()
 
 
 def raw_backend(url: str | None = None, *, data_dir: Path | None = None) -> Backend:
