@@ -41,6 +41,30 @@ class Plant:
 
 PLANTS = (
     Plant(
+        "compare-weights-from-difference",
+        "compare: the area weights read from the difference instead of the target",
+        "analysis/scoring.py",
+        "min(area_rms(target, n), 1.0)",
+        "min(area_rms(diff, n), 1.0)",
+        ("tests/analysis/test_scoring.py", "tests/analysis/test_known_answers.py"),
+    ),
+    Plant(
+        "compare-100-only-by-shortcut",
+        "compare: the overall formula falls short of 100, hidden by the identical-features case",
+        "analysis/scoring.py",
+        "/ sum(weights.values())",
+        "/ (sum(weights.values()) + 0.05)",
+        ("tests/analysis/test_scoring.py", "tests/analysis/test_known_answers.py"),
+    ),
+    Plant(
+        "left-eye-from-right",
+        "raw_features: eye_open_L measured on the right eye (a wink reads as both eyes)",
+        "analysis/features.py",
+        'y("eye_top_L") - y("eye_bottom_L"),',
+        'y("eye_top_R") - y("eye_bottom_R"),',
+        ("tests/analysis/test_features.py", "tests/analysis/test_known_answers.py"),
+    ),
+    Plant(
         "tangent-beyond-p-aux",
         "eq. 3.6: the 'nothing beyond p_aux' limit removed from tangent_project",
         "engine/surface.py",
