@@ -22,6 +22,8 @@ import json
 import logging
 import os
 import tempfile
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -100,8 +102,9 @@ def _cache_load(key: str, required: tuple[str, ...]) -> dict | None:
         return None
     try:
         with np.load(path, allow_pickle=False) as data:
-            out = {k: data[k] for k in required}
-    except (OSError, ValueError, KeyError, EOFError) as exc:
+            out = {k: np.array(data[k]) for k in required}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        # truncated, bit-flipped (zip's CRC-32), not an npz at all: always regenerated
         log.warning("regenerating a corrupt cache entry %s (%s)", path, exc)
         return None
     return out
@@ -405,9 +408,13 @@ def _mesh_package(data: dict, folder: Path, path: Path) -> Character:
             },
         )
         cached = _cache_load(key, ("indices", "weights"))
+        skin = None
         if cached is not None and cached["indices"].shape == (n, 4):
-            skin = SkinWeights(cached["indices"], cached["weights"], len(joints))
-        else:
+            try:
+                skin = SkinWeights(cached["indices"], cached["weights"], len(joints))
+            except (ValueError, TypeError, IndexError) as exc:
+                log.warning("regenerating a corrupt skin-weight cache entry (%s)", exc)
+        if skin is None:
             size = float(np.ptp(mesh.vertices[:, 1])) or float(mesh.scale)
             skin = auto_weights(
                 mesh.vertices,

@@ -522,7 +522,13 @@ class BuildAFaceScene(UIScene):
         self._sync_widgets()
 
     def timelines_dir(self):
-        return self.app.data_dir / "timelines"
+        """The child's own folder during a therapist's session (deleted with the child),
+        else the shared one (game/storage/files.py)."""
+        from game.storage.files import child_folder
+
+        runner = self.app.state.get("therapist_session")
+        child = runner.child.id if runner is not None and not runner.ended else None
+        return child_folder(self.app.data_dir, "timelines", child)
 
     def save_timeline(self) -> None:
         import time as _time

@@ -105,7 +105,11 @@ class ExportScene(Overlay):
     def export(self, fmt: str) -> Path | None:
         s = self.scene
         stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(self.app.wall_clock()))
-        path = self.app.data_dir / "exports" / f"faces-{stamp}.{fmt}"
+        from game.storage.files import child_folder
+
+        runner = self.app.state.get("therapist_session")  # a child's exports go with them
+        child = runner.child.id if runner is not None and not runner.ended else None
+        path = child_folder(self.app.data_dir, "exports", child) / f"faces-{stamp}.{fmt}"
         try:
             frames = render_frames(s.view, s.editor, s.timeline())
             write_animation(path, frames)

@@ -159,10 +159,15 @@ class DeleteChildScene(Overlay):
         storage = app.storage
         self.child = storage.child(child_id)
         self.footprint = storage.child_footprint(child_id)
-        from game.scenes.therapist_report import exported_files
+        from game.storage.files import child_files
 
-        self.exports = len(exported_files(app, child_id))
+        self.exports = len(child_files(app.data_dir, child_id, "exports"))
+        self.timeline_files = len(child_files(app.data_dir, child_id, "timelines"))
         super().__init__(app)
+
+    @property
+    def animations(self) -> int:
+        return self.footprint.timelines + self.timeline_files
 
     def lines(self) -> list[str]:
         f = self.footprint
@@ -181,7 +186,9 @@ class DeleteChildScene(Overlay):
             ", ".join(
                 (
                     ngettext("{n} saved pose", "{n} saved poses", f.poses).format(n=f.poses),
-                    ngettext("{n} animation", "{n} animations", f.timelines).format(n=f.timelines),
+                    ngettext("{n} animation", "{n} animations", self.animations).format(
+                        n=self.animations
+                    ),
                     ngettext("{n} photo", "{n} photos", f.photos).format(n=f.photos),
                     ngettext("{n} exported file", "{n} exported files", self.exports).format(
                         n=self.exports
@@ -216,8 +223,8 @@ class DeleteChildScene(Overlay):
         )
 
     def confirm(self) -> None:
-        from game.scenes.therapist_report import delete_exports
         from game.storage import StorageError
+        from game.storage.files import remove_child_files
 
         try:
             self.app.storage.delete_child(self.child_id)
@@ -225,7 +232,7 @@ class DeleteChildScene(Overlay):
             log.warning("delete failed: %s", exc)
             self.app.pop()  # nothing was deleted (one transaction); the profile stays
             return
-        delete_exports(self.app, self.child_id)
+        remove_child_files(self.app.data_dir, self.child_id)
         runner = self.app.state.get("therapist_session")
         if runner is not None and runner.child.id == self.child_id:
             runner.ended = True

@@ -30,6 +30,7 @@ from game.storage.errors import (
     ForeignDatabase,
     NotFound,
     PhotoNotAllowed,
+    StorageUnavailable,
 )
 from game.storage.migrations import LATEST, MIGRATIONS
 from game.storage.models import (
@@ -221,6 +222,8 @@ class Storage:
                 (aid,),
             )
         self.interrupted_attempts = len(orphans)
+        if isinstance(b, SqliteBackend):
+            b.checkpoint()  # what an earlier delete left in the -wal goes now
         if orphans:
             log.warning(
                 "%d attempt(s) were cut short by a crash; kept as interrupted", len(orphans)
@@ -378,6 +381,29 @@ class Storage:
             photos=count("SELECT COUNT(*) FROM photos WHERE child_id = ?"),
         )
 
+    wal_cleared = True  # False: another program's reader kept the deleted rows in the -wal
+
+    @staticmethod
+    def _checkpoint_until_clear(b: SqliteBackend, timeout: float = 3.0) -> bool:
+        """Checkpoint (TRUNCATE) until the -wal is empty, so a deleted child's rows do not
+        survive in it; another connection's open read keeps frames in use, so retry for up
+        to ``timeout`` seconds, then say so (logged; ``wal_cleared`` False)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                if b.checkpoint():
+                    return True
+            except StorageUnavailable as exc:
+                log.warning("checkpoint after a delete: %s", exc)
+            if time.monotonic() > deadline:
+                log.warning(
+                    "%s: another program is reading the database; the deleted rows stay in "
+                    "the -wal file until it lets go (the next start clears them)",
+                    b.description,
+                )
+                return False
+            time.sleep(0.05)
+
     def delete_child(self, child_id: int) -> ChildFootprint:
         """Remove the child and everything of theirs (sessions, attempts, scores, events,
         poses, timelines, photos). Returns what was removed. SQLite's WAL is checkpointed so
@@ -392,7 +418,7 @@ class Storage:
             )
             b.execute("DELETE FROM children WHERE id = ?", (child_id,))
         if isinstance(b, SqliteBackend):
-            b.checkpoint()
+            self.wal_cleared = self._checkpoint_until_clear(b)
         log.info("deleted child profile %d and %d stored items", child_id, footprint.total)
         return footprint
 
