@@ -222,7 +222,10 @@ class FaceTracker:
         roi = self._detector_image(grey)[y0:y1, x0:x1]
         scale = float(np.clip(self.verify_face_px / max(size, 1.0), 0.25, 2.5))
         roi = cv2.resize(roi, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
-        boxes = self.detector.detect(roi)
+        verifier = getattr(self.detector, "verifier", None) or self.detector
+        if verifier is not self.detector and roi.ndim == 3:
+            roi = cv2.cvtColor(roi, cv2.COLOR_BGR2GRAY)
+        boxes = verifier.detect(roi)
         if len(boxes) == 0:
             return None
         boxes = boxes / scale + np.array([x0, y0, x0, y0])

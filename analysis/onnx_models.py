@@ -740,7 +740,8 @@ class OnnxDetector(OnnxModel):
     dlib-style box convention (the sidecar's ``box``), best first; ``last_scores`` (K,) and
     ``last_points`` (K, P, 2) (the model's own facial points, unconverted). Takes the colour
     frame (``wants_colour``); a grey image is expanded. If running fails, it logs once and hands
-    every later call to ``fallback`` (dlib's HOG detector)."""
+    every later call to ``fallback`` (dlib's HOG detector). The tracker confirms tracked faces
+    with ``verifier`` (HOG on a small window) and runs this model for full detections."""
 
     wants_colour = True
 
@@ -779,9 +780,21 @@ class OnnxDetector(OnnxModel):
                 f"{w}×{h} input, but output '{self._outs['boxes']}' has {count}"
             )
         self.fallback = fallback
+        self._verifier = None
         self.failed: str | None = None
         self.last_scores = np.zeros(0)
         self.last_points = np.zeros((0, 0, 2))
+
+    @property
+    def verifier(self):
+        """What the tracker confirms a tracked face with every few frames: dlib's HOG detector
+        on a small window scaled so the face is ~88 px (~3 ms), not this model (a fixed-size
+        input costs the same on a small window as on the whole frame)."""
+        if self._verifier is None:
+            from analysis.faces import DlibDetector
+
+            self._verifier = DlibDetector()
+        return self._verifier
 
     def _letterbox(self, image: np.ndarray) -> tuple[np.ndarray, float]:
         if image.ndim == 2:

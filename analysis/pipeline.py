@@ -100,6 +100,8 @@ class FrameResult:
                 "layout": self.face.layout,
                 "landmarks": np.round(self.face.landmarks, 1).tolist(),
             }
+            if self.face.point_confidence is not None:
+                out["face"]["point_confidence"] = np.round(self.face.point_confidence, 3).tolist()
         if self.head_pose is not None:
             out["head_pose"] = self.head_pose.as_dict()
         if self.raw is not None:
@@ -238,14 +240,15 @@ class Analyzer:
         return FrameResult(Gate.OK, t, face, pose, raw, relative, emotions, score, self._progress())
 
     def _clear(self, face: Face) -> bool:
-        """False when the layout lacks semantic points or a heatmap model's confidence in one
-        of the points used is below its ``min_confidence``."""
+        """False when the layout lacks semantic points or a heatmap model's confidence is below
+        its ``min_confidence`` (the median over the semantic points, each the least confident
+        of its landmarks)."""
         if not np.all(np.isfinite(face.points)):
             return False
         least = getattr(self.tracker.landmarker, "min_confidence", None)
         if least is None or face.point_confidence is None:
             return True
-        return bool(np.nanmin(point_confidence(face.point_confidence, face.layout)) >= least)
+        return bool(np.nanmedian(point_confidence(face.point_confidence, face.layout)) >= least)
 
     def _classify(self, frame: np.ndarray, face: Face) -> dict[str, float] | None:
         if self.classifier is None:

@@ -16,7 +16,7 @@ import time
 
 log = logging.getLogger(__name__)
 
-GROUPS = ("engine", "render", "analysis", "game")
+GROUPS = ("engine", "render", "analysis", "user_models", "game")
 QUICK_ENV = "BUILDAFACE_BENCH_QUICK"
 
 
