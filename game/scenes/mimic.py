@@ -96,6 +96,7 @@ class MimicScene(BuildAFaceScene):
             self.panel = SketchPanel(self.sketch_rect, self._background)
         self._scored_for = None
         self._logged_for = None
+        self._start_pose = self.editor.pose  # no success before the child's first stroke
         self.celebrate = 0.0
         emotion = closest_emotion(photo, self.features, self._presets())
         self.attempt = AttemptLog(
@@ -151,7 +152,11 @@ class MimicScene(BuildAFaceScene):
             return
         self._logged_for = committed
         self.attempt.score(self.app.time, self.score, force=True)
-        if self.score.overall >= self.threshold and self.attempt.time_to_success is None:
+        if (
+            self.score.overall >= self.threshold
+            and self.attempt.time_to_success is None
+            and committed is not self._start_pose
+        ):
             self.attempt.success(self.app.time)
             self.celebrate = 2.5
             self.app.sounds.play("save")

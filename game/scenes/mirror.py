@@ -36,7 +36,13 @@ from game.scenes.base import UIScene
 from game.scenes.character_select import load_characters
 from game.scenes.face_editor import fit_pose
 from game.widgets import theme
-from game.widgets.camera_view import draw_card, draw_wrapped, frame_surface
+from game.widgets.camera_view import (
+    draw_card,
+    draw_face_ring,
+    draw_ring,
+    draw_wrapped,
+    frame_surface,
+)
 from game.widgets.icons import icon
 from game.widgets.meter import Meter
 
@@ -86,6 +92,7 @@ class MirrorScene(UIScene):
         self._preview_seq = -1
         self._camera_state = None
         self._joints = None
+        self._calm_joints = None  # the avatar's calm face, shown while the child makes one
         self._closed = False
         self.message = ""
         self.meter = Meter((0, 0, 100, 100), show_overall=True)
@@ -95,6 +102,11 @@ class MirrorScene(UIScene):
         self._avatar_src = None
         self._avatar_flat = None
         super().__init__(app)
+        if self.character is not None:
+            from engine.pose import Pose
+            from engine.solve import solve
+
+            self._calm_joints = solve(self.character.rig, Pose())
         self.select(0)
 
     def _avatar_features(self, app):
@@ -105,6 +117,12 @@ class MirrorScene(UIScene):
     @property
     def calibrated(self) -> bool:
         return self.calibration.done
+
+    @property
+    def shown_joints(self):
+        """The avatar's pose on screen: its calm face while the child makes one, else the
+        target."""
+        return self._calm_joints if self.stage == "calibrate" else self._joints
 
     @property
     def threshold(self) -> float:
@@ -184,6 +202,17 @@ class MirrorScene(UIScene):
             name="play_with_photo",
             fill=theme.PEACH_SOFT,
         )
+        rb = self.px(56)
+        pr = self.preview_rect
+        self.redo_button = self.button(  # a grown-up: make the calm face again
+            pygame.Rect(pr.right - rb - self.px(8), pr.bottom - rb - self.px(8), rb, rb),
+            "face_neutral",
+            self.redo_calibration,
+            name="redo_calibration",
+            icon_scale=0.7,
+            radius=rb // 2,
+        )
+        self.calm_rect = self.meter_rect.union(self.hint_rect).inflate(self.px(8), 0)
         self.meter.rect = pygame.Rect(self.meter_rect)
         self._static = None
         self._sync()
@@ -216,8 +245,12 @@ class MirrorScene(UIScene):
             btn.toggled = i == self.index
         calibrating = self.stage == "calibrate"
         no_camera = self.stage in ("camera", "unavailable")
+        for btn in getattr(self, "target_buttons", []):
+            btn.visible = self.calibrated  # the target appears only after the calm face
         self.photo_button.visible = no_camera
         self.skip_button.visible = calibrating
+        self.skip_button.toggled = self.calibration.refusals >= 2  # a grown-up may help
+        self.redo_button.visible = self.stage in ("play", "celebrate")
         self.next_button.visible = not (calibrating or no_camera) and len(self.targets) > 1
         self.next_button.toggled = self.celebrate > 0 or (
             self.attempt is not None and self.attempt.time_to_success is not None
@@ -241,12 +274,29 @@ class MirrorScene(UIScene):
             target = self.features.target_joints(self._joints, name)
             self.worker.control(lambda a: a.set_target(target))
         self._end_attempt("abandoned")
-        self.attempt = AttemptLog(self.app, "mirror", name, PRESET_EMOTION.get(name)).begin(
-            self.app.time
-        )
+        self.attempt = None
+        if self.calibrated:  # the attempt starts when the target appears
+            self._begin_attempt()
         self.match.reset()
         self.celebrate = 0.0
         self.stars = []
+        self._sync()
+
+    def _begin_attempt(self) -> None:
+        name = self.target_name
+        self.attempt = AttemptLog(self.app, "mirror", name, PRESET_EMOTION.get(name)).begin(
+            self.app.time
+        )
+
+    def redo_calibration(self) -> None:
+        """A grown-up's button: make the calm face again; the target waits until it is done."""
+        self._end_attempt("abandoned")
+        self.attempt = None
+        self.score = None
+        self.celebrate = 0.0
+        self.stars = []
+        self.match.reset()
+        self.calibration.redo()
         self._sync()
 
     def play_with_photo(self) -> None:
@@ -260,7 +310,9 @@ class MirrorScene(UIScene):
         self.select(self.index + 1)
 
     def skip_calibration(self) -> None:
-        self.calibration.skip()  # the prior neutral stays
+        self.calibration.skip()  # the fitted prior neutral is used
+        if self.attempt is None:
+            self._begin_attempt()
         self._sync()
 
     def _end_attempt(self, status: str) -> None:
@@ -337,9 +389,11 @@ class MirrorScene(UIScene):
         self._sync()
 
     def _on_result(self, result) -> None:
-        if not self.calibration.done and not self.calibration.observe(result):
+        if not self.calibration.done:
             self.score = None
-            return
+            if self.calibration.observe(result):
+                self._begin_attempt()  # the target appears now: its attempt starts now
+            return  # this frame was the calm face, not a try at the target
         if result.gate.value != "ok" or result.score is None:
             self.score = None
             return
@@ -387,7 +441,7 @@ class MirrorScene(UIScene):
         if r is not None and r.gate.value != "ok":
             return face_message(r.gate)
         if stage == "calibrate":
-            return _("Make a calm face")
+            return self.calibration.message()
         if stage == "celebrate" or (self.attempt is not None and self.attempt.time_to_success):
             return _("You did it!")
         if self.score is None:
@@ -418,8 +472,9 @@ class MirrorScene(UIScene):
         static = self._static_layer(surface.get_size())
         surface.blit(static, (0, 0))
         ar = self.avatar_rect
-        if self.view is not None and self._joints is not None:
-            img = self.view.surface(self._joints)
+        joints = self.shown_joints
+        if self.view is not None and joints is not None:
+            img = self.view.surface(joints)
             if img is not self._avatar_src:  # flatten the avatar onto its panel once
                 flat = static.subsurface(ar).copy()
                 flat.blit(img, (0, 0))
@@ -430,8 +485,11 @@ class MirrorScene(UIScene):
         if self.stage == "celebrate":  # a steady golden frame (no flashing)
             pygame.draw.rect(surface, theme.GLOW, ar.inflate(8, 8), width=5, border_radius=26)
         self._draw_preview(surface)
-        self.meter.draw(surface)
-        self._draw_hint(surface)
+        if self.stage == "calibrate":
+            self._draw_calm(surface)
+        else:
+            self.meter.draw(surface)
+            self._draw_hint(surface)
         self.ui.draw(surface)
         for x, y, _speed, phase, size in self.stars if self.celebrate > 0 else ():
             if phase < 0:
@@ -463,6 +521,27 @@ class MirrorScene(UIScene):
             surface.blit(img, img.get_rect(center=(pr.centerx, pr.centery - self.px(24))))
             draw_wrapped(surface, face_message(r.gate), pr.inflate(-24, 0),
                          pr.centery + self.px(48), self.s, 28)  # fmt: skip
+        elif stage == "calibrate" and r is not None and r.face is not None:
+            draw_face_ring(surface, pr, frame, r.face.box, self.calibration.progress,
+                           self.px(7))  # fmt: skip
+
+    def _draw_calm(self, surface) -> None:
+        """The calm-face step where the meter and the hint will be: a big ring that fills
+        while the child holds still, and what to do, in a few words."""
+        cr = self.calm_rect
+        theme.rounded(surface, cr, theme.PANEL, 22, border=2, shadow=True)
+        step = self.calibration
+        radius = min(cr.h * 0.3, self.px(78))
+        centre = (cr.x + self.px(24) + radius, cr.centery)
+        refused = step.state == "refused"
+        draw_ring(surface, centre, radius, step.progress, self.px(12),
+                  color=theme.PEACH if refused else theme.ACCENT)  # fmt: skip
+        img = icon("face_neutral", int(radius * 1.1), theme.ACCENT)
+        surface.blit(img, img.get_rect(center=centre))
+        left = int(centre[0] + radius + self.px(24))
+        right = self.skip_button.rect.left - self.px(12)
+        text_rect = pygame.Rect(left, cr.y, right - left, cr.h)
+        draw_wrapped(surface, self.status_text(), text_rect, cr.centery, self.s, 34)
 
     def _draw_hint(self, surface) -> None:
         hr = self.hint_rect
@@ -470,7 +549,7 @@ class MirrorScene(UIScene):
         done = stage == "celebrate" or (
             self.attempt is not None and self.attempt.time_to_success is not None
         )
-        ic = "star" if done else ("face_neutral" if stage == "calibrate" else "face")
+        ic = "star" if done else "face"
         isz = min(hr.h - self.px(20), self.px(64))
         col = (246, 196, 92) if done else theme.ACCENT
         img = icon(ic, isz, col)
@@ -480,10 +559,3 @@ class MirrorScene(UIScene):
             hr.x + isz + self.px(24), hr.y, right - hr.x - isz - self.px(24), hr.h
         )
         draw_wrapped(surface, self.status_text(), text_rect, hr.centery, self.s, 32)
-        if stage == "calibrate" and self.result is not None:
-            prog = self.calibration.progress(self.result)
-            bar = pygame.Rect(text_rect.x, hr.bottom - self.px(16), text_rect.w, self.px(8))
-            theme.rounded(surface, bar, (222, 232, 230), 4)
-            if prog > 0:
-                theme.rounded(surface, pygame.Rect(bar.x, bar.y, int(bar.w * prog), bar.h),
-                              theme.ACCENT, 4)  # fmt: skip

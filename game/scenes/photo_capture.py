@@ -19,10 +19,26 @@ from game.camera.worker import AnalysisWorker, Job
 from game.i18n import _
 from game.scenes.base import UIScene
 from game.widgets import theme
-from game.widgets.camera_view import draw_card, draw_wrapped, frame_surface
+from game.widgets.camera_view import draw_card, draw_face_ring, draw_wrapped, frame_surface
 from game.widgets.icons import icon
 
 log = logging.getLogger(__name__)
+
+
+def calm_avatar(app):
+    """(AvatarView, joints) of the chosen character's calm face (its rest pose), or
+    (None, None) without characters: shown while the child makes a calm face."""
+    from engine.pose import Pose
+    from engine.solve import solve
+    from game.avatar_view import AvatarView
+    from game.scenes.character_select import load_characters
+
+    chars = load_characters(app)
+    cid = app.state.get("character")
+    ch = chars.get(cid) if cid in chars else next(iter(chars.values()), None)
+    if ch is None:
+        return None, None
+    return AvatarView(app, ch, (512, 512)), solve(ch.rig, Pose())
 
 
 class PhotoCaptureScene(UIScene):
@@ -52,11 +68,18 @@ class PhotoCaptureScene(UIScene):
         self._surf_id = None
         self._closed = False
         self._camera_state = None
+        self.view, self._calm_joints = calm_avatar(app)
+        self._avatar_img = None
         super().__init__(app)
 
     @property
     def calibrated(self) -> bool:
         return self.calibration.done
+
+    @property
+    def preview_rect(self) -> pygame.Rect:
+        """Where the camera is shown: beside the calm avatar while calibrating, else big."""
+        return self.calm_preview_rect if self.stage == "calibrate" else self.full_preview_rect
 
     @property
     def source(self):
@@ -94,8 +117,18 @@ class PhotoCaptureScene(UIScene):
         top = b + 2 * m
         ph = h - top - big - 3 * m
         pw = min(w - 2 * m, ph * 4 // 3)
-        self.preview_rect = pygame.Rect((w - pw) // 2, top, pw, ph)
-        y = self.preview_rect.bottom + m + self.px(4)
+        self.full_preview_rect = pygame.Rect((w - pw) // 2, top, pw, ph)
+        # calibrating: the avatar's calm face (a square) beside a 4:3 preview
+        side = min(ph, int((w - 3 * m) / (1 + 4 / 3)))
+        x0 = (w - (side + m + side * 4 // 3)) // 2
+        yc = top + (ph - side) // 2
+        self.avatar_rect = pygame.Rect(x0, yc, side, side)
+        self.calm_preview_rect = pygame.Rect(self.avatar_rect.right + m, yc, side * 4 // 3, side)
+        if self.view is not None:
+            self.view.resize(self.avatar_rect.size)
+        self._avatar_img = None
+        self._surf = None
+        y = self.full_preview_rect.bottom + m + self.px(4)
         cx = w // 2
         self.shoot_button = self.button(
             pygame.Rect(cx - big - m, y, big, big), "camera", self.start_countdown,
@@ -117,12 +150,21 @@ class PhotoCaptureScene(UIScene):
             pygame.Rect(cx - big // 2, y, big, big), "next", self.skip_calibration,
             name="skip_calibration", radius=big // 2,
         )  # fmt: skip
+        rb = self.px(56)
+        fr = self.full_preview_rect
+        self.redo_button = self.button(  # a grown-up: make the calm face again
+            pygame.Rect(fr.right - rb - self.px(10), fr.bottom - rb - self.px(10), rb, rb),
+            "face_neutral", self.redo_calibration, name="redo_calibration", icon_scale=0.7,
+            radius=rb // 2,
+        )  # fmt: skip
         self._sync()
 
     def _sync(self) -> None:
         stage = self.stage
         review = stage in ("review", "working")
         self.skip_button.visible = stage == "calibrate"
+        self.skip_button.toggled = self.calibration.refusals >= 2  # a grown-up may help
+        self.redo_button.visible = stage == "live" and not self.calibration.skipped
         self.shoot_button.visible = not review and stage != "calibrate"
         self.pick_button.visible = not review and stage != "calibrate"
         self.again_button.visible = review
@@ -141,8 +183,14 @@ class PhotoCaptureScene(UIScene):
             self._sync()
 
     def skip_calibration(self) -> None:
-        self.calibration.skip()  # the prior neutral stays
+        self.calibration.skip()  # the fitted prior neutral is used
         self._sync()
+
+    def redo_calibration(self) -> None:
+        if self.stage == "live":
+            self.calibration.redo()
+            self._surf = None
+            self._sync()
 
     def again(self) -> None:
         self.snap = None
@@ -240,7 +288,7 @@ class PhotoCaptureScene(UIScene):
         elif shown is None:
             draw_card(surface, pr, _("Starting the camera..."), "camera", self.s)
         else:
-            if self._surf_id is not shown:
+            if self._surf is None or self._surf_id is not shown or self._surf.get_size() != pr.size:
                 self._surf = frame_surface(shown, pr.size, mirrored=True)
                 self._surf_id = shown
             surface.blit(self._surf, pr)
@@ -252,14 +300,11 @@ class PhotoCaptureScene(UIScene):
                 surface.blit(img, img.get_rect(center=(pr.centerx, pr.centery - self.px(30))))
                 draw_wrapped(surface, face_message(self.result.gate), pr.inflate(-40, 0),
                              pr.centery + self.px(60), self.s, 34)  # fmt: skip
-            if stage == "calibrate" and self.result is not None:
-                prog = self.calibration.progress(self.result)
-                bar = pygame.Rect(pr.x + self.px(40), pr.bottom - self.px(30),
-                                  pr.w - self.px(80), self.px(12))  # fmt: skip
-                theme.rounded(surface, bar, (222, 232, 230), self.px(6))
-                if prog > 0:
-                    theme.rounded(surface, pygame.Rect(bar.x, bar.y, int(bar.w * prog), bar.h),
-                                  theme.ACCENT, self.px(6))  # fmt: skip
+            if stage == "calibrate" and self.face_ok and self.result.face is not None:
+                draw_face_ring(surface, pr, shown, self.result.face.box,
+                               self.calibration.progress, self.px(9))  # fmt: skip
+        if stage == "calibrate":
+            self._draw_calm_avatar(surface)
         title = {
             "live": _("Make a face, then press the camera!"),
             "countdown": _("Hold your face..."),
@@ -267,7 +312,7 @@ class PhotoCaptureScene(UIScene):
             "working": _("Looking at your photo..."),
             "no_camera": _("Choose a photo"),
             "starting": _("Starting the camera..."),
-            "calibrate": _("First, make a calm face"),
+            "calibrate": self.calibration.message(),
         }[stage]
         if self.problem and stage == "review":
             title = self.problem
@@ -278,6 +323,19 @@ class PhotoCaptureScene(UIScene):
         if stage == "countdown":
             self._draw_count(surface)
         self.ui.draw(surface)
+
+    def _draw_calm_avatar(self, surface) -> None:
+        """The avatar's own calm face beside the camera: the face to make."""
+        ar = self.avatar_rect
+        theme.rounded(surface, ar.inflate(10, 10), theme.PANEL_EDGE, 26)
+        theme.rounded(surface, ar, theme.AVATAR_BG, 22)
+        if self.view is None or self._calm_joints is None:
+            img = icon("face_neutral", int(ar.h * 0.6), theme.ACCENT)
+            surface.blit(img, img.get_rect(center=ar.center))
+            return
+        if self._avatar_img is None:
+            self._avatar_img = self.view.surface(self._calm_joints).copy()
+        surface.blit(self._avatar_img, ar)
 
     def _draw_count(self, surface) -> None:
         import math

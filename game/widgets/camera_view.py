@@ -76,3 +76,55 @@ def _register_icons() -> None:
 
 
 _register_icons()
+
+
+def preview_point(point, frame_shape, size: tuple[int, int], mirrored: bool) -> tuple[float, float]:
+    """Where a frame pixel ``point`` (x, y) lands in a preview of ``size`` made by
+    :func:`frame_surface` (the same centre crop and flip)."""
+    w, h = float(size[0]), float(size[1])
+    fh, fw = frame_shape[:2]
+    scale = max(w / fw, h / fh)
+    cw, ch = min(fw, int(round(w / scale))), min(fh, int(round(h / scale)))
+    x0, y0 = (fw - cw) // 2, (fh - ch) // 2
+    x = (float(point[0]) - x0) * w / cw
+    y = (float(point[1]) - y0) * h / ch
+    return (w - x if mirrored else x), y
+
+
+def draw_ring(surface, center, radius: float, progress: float, width: int,
+              color=None, track=(222, 232, 230)) -> None:  # fmt: skip
+    """A progress ring: a soft track circle and an arc that fills clockwise from the top."""
+    import math
+
+    from game.widgets import theme
+
+    color = theme.ACCENT if color is None else color
+    r = int(radius)
+    size = 2 * (r + width)
+    layer = pygame.Surface((size, size), pygame.SRCALPHA)
+    box = pygame.Rect(width, width, 2 * r, 2 * r)
+    pygame.draw.circle(layer, (*track, 210), box.center, r, width)
+    p = float(min(1.0, max(0.0, progress)))
+    if p >= 0.999:
+        pygame.draw.circle(layer, (*color, 255), box.center, r, width)
+    elif p > 0.0:
+        top = math.pi / 2
+        pygame.draw.arc(layer, (*color, 255), box, top - 2 * math.pi * p, top, width)
+        for a in (top, top - 2 * math.pi * p):  # round ends
+            end = (box.centerx + (r - width / 2) * math.cos(a),
+                   box.centery - (r - width / 2) * math.sin(a))  # fmt: skip
+            pygame.draw.circle(layer, (*color, 255), end, width / 2)
+    surface.blit(layer, layer.get_rect(center=(int(center[0]), int(center[1]))))
+
+
+def draw_face_ring(surface, rect, frame, box, progress: float, width: int) -> None:
+    """A progress ring round the child's face on a mirrored preview in ``rect`` (the frame's
+    face ``box`` x0, y0, x1, y1 in frame pixels)."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    cx, cy = preview_point(((x0 + x1) / 2, (y0 + y1) / 2), frame.shape, rect.size, True)
+    ex, _ey = preview_point((x1, y1), frame.shape, rect.size, True)
+    radius = max(abs(ex - cx) * 1.35, 24.0)
+    clip = surface.get_clip()
+    surface.set_clip(rect)
+    draw_ring(surface, (rect.x + cx, rect.y + cy), radius, progress, width)
+    surface.set_clip(clip)

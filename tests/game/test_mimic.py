@@ -75,6 +75,25 @@ def astronaut_bgr() -> np.ndarray:
     return np.ascontiguousarray(skimage_data.astronaut()[..., ::-1])
 
 
+def astronaut_smiling_less(pull: float = 12.0) -> np.ndarray:
+    """The astronaut with her mouth corners pulled ``pull`` px down by a smooth local warp (a
+    face whose expression differs from the photo's: a moving face when alternated with it)."""
+    import cv2
+
+    from analysis.layouts import SEMANTIC_INDEX
+    from analysis.pipeline import analyze_image
+
+    img = astronaut_bgr()
+    pts = analyze_image(img).face.points
+    h, w = img.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    mx, my = xx.copy(), yy.copy()
+    for name in ("mouth_corner_R", "mouth_corner_L"):
+        px, py = pts[SEMANTIC_INDEX[name]]
+        my -= pull * np.exp(-((xx - px) ** 2 + (yy - py) ** 2) / (2 * 7.0**2))
+    return cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+
+
 class FlakySource:
     """A file-backed camera that can be unplugged and plugged back in (state LOST / OK)."""
 
@@ -424,17 +443,24 @@ def test_screenshots(mapp, tmp_path):
 
 def test_a_calm_face_first_calibrates_the_photo(mapp):
     """With the calibration the photo is measured against the child's own calm face: here the
-    calm face is the very smile that is then photographed, so the photo reads as neutral and
-    the unposed avatar matches it (without calibration it does not: see the tests above)."""
+    calm face is the very smile that is then photographed (a judge that takes any still face),
+    so the photo reads as neutral and the unposed avatar matches it (without calibration it
+    does not: see the tests above)."""
+    from game.camera.calibration import HOLD_STILL_S, INTRO_S
     from game.scenes.mimic import MimicScene
     from game.scenes.photo_capture import PhotoCaptureScene
+    from tests.game.test_mirror import accept_any
 
     cap = mapp.push(PhotoCaptureScene(mapp, threaded=False))
-    steps(mapp, 0.3)
-    assert cap.stage == "calibrate" and 0 < cap.result.calibration < 1
+    cap.calibration.judge = accept_any  # the astronaut's smile taken as her calm face
+    steps(mapp, INTRO_S + HOLD_STILL_S / 2)
+    assert cap.stage == "calibrate" and 0.3 < cap.calibration.progress < 0.7
     assert not cap.shoot_button.visible  # the photo comes after the calm face
-    steps(mapp, 1.0)
+    assert cap.preview_rect == cap.calm_preview_rect  # beside the avatar's calm face
+    assert cap.avatar_rect.right < cap.preview_rect.left
+    steps(mapp, HOLD_STILL_S / 2 + 0.3)
     assert cap.stage == "live" and mapp.event_log.count("calibrated") == 1
+    assert cap.preview_rect == cap.full_preview_rect
     tap_button(mapp, cap, "take_photo")
     steps(mapp, 3.2)
     tap_button(mapp, cap, "use_photo")
@@ -448,6 +474,34 @@ def test_a_calm_face_first_calibrates_the_photo(mapp):
     assert max(abs(v) for v in smile) < 0.1  # 1.3 ranges against the prior neutral
     assert rel[F["mouth_open"]] < 0.4  # a neutral keeps a closed mouth: parted lips stay
     assert scene.score.overall > 80, scene.score.overall
+    steps(mapp, 1.0)
+    assert mapp.event_log.count("attempt_success") == 0  # nothing done yet: never a success
+
+
+def test_the_calm_face_step_shows_the_avatar_and_refuses_a_smile(mapp):
+    import pygame
+
+    from game.camera.calibration import HOLD_STILL_S, INTRO_S
+    from game.scenes.photo_capture import PhotoCaptureScene
+
+    cap = mapp.push(PhotoCaptureScene(mapp, threaded=False))
+    steps(mapp, INTRO_S + HOLD_STILL_S / 2)
+    assert cap.stage == "calibrate"
+    mapp.draw()
+    shot = pygame.surfarray.array3d(mapp.screen)
+    from game.widgets import theme
+
+    ar = cap.avatar_rect
+    panel = shot[ar.x + 30 : ar.right - 30, ar.y + 30 : ar.bottom - 30].astype(int)
+    drawn = np.abs(panel - np.array(theme.AVATAR_BG)).max(axis=2) > 30
+    assert drawn.mean() > 0.25  # the avatar's face fills the panel beside the camera
+    steps(mapp, HOLD_STILL_S / 2 + 0.3)
+    assert cap.calibration.state == "refused" and cap.stage == "calibrate"
+    assert "calm face" in cap.calibration.message()
+    assert not cap.shoot_button.visible  # no photo before a calm face (or a grown-up's skip)
+    tap_button(mapp, cap, "skip_calibration")
+    assert cap.stage == "live" and not cap.redo_button.visible  # skipped: nothing to redo
+    assert cap.worker.neutral.source == "prior"
 
 
 def test_meter_eases_and_lights_stars_as_the_bar_reaches_them(app):

@@ -125,25 +125,102 @@ def test_no_camera_at_all(mapp):
     assert scene.worker.state.value == "closed"  # leaving closed the camera thread
 
 
-def test_calibration_first_then_scores_against_the_calm_face(mapp):
-    # calibrating on the smiling photo makes that smile the neutral: the neutral pose now
-    # matches and the smile does not
+def accept_any(raw):
+    """A calibration judge that takes any still face as calm (the flow, not the judgement:
+    the judgement is tested on real photos below and on the astronaut's smile)."""
+    from game.camera.calibration import CalmVerdict
+
+    return CalmVerdict(True, None, 0.0)
+
+
+def test_a_smile_is_no_calm_face_and_the_target_waits(mapp):
+    """The calm-face step is visible: the avatar shows a calm face, the ring fills while the
+    child holds still, a smile offered as the calm face is refused kindly, and the target (and
+    its attempt) appear only after the step."""
+    from game.camera.calibration import HOLD_STILL_S, INTRO_S, REFUSED_S
+
+    scene = mirror(mapp, calibrate=True, threshold=50)
+    steps(mapp, 0.5)
+    assert scene.stage == "calibrate" and scene.calibration.state == "intro"
+    assert scene.status_text() == "Make a calm face, like me"
+    assert scene.shown_joints is scene._calm_joints  # the avatar shows the calm face
+    assert not any(b.visible for b in scene.target_buttons)  # no target yet
+    assert scene.calibration.progress == 0.0  # the prompt is read first
+    steps(mapp, INTRO_S - 0.5 + HOLD_STILL_S / 2)
+    assert 0.35 < scene.calibration.progress < 0.65  # filling while still
+    assert scene.status_text() == "Hold still..."
+    steps(mapp, HOLD_STILL_S / 2 + 0.2)
+    assert scene.calibration.state == "refused" and scene.calibration.reason == "smile"
+    assert scene.status_text() == "That's a lovely smile! Now a calm face, like mine."
+    assert not scene.calibrated and scene.score is None
+    (refused,) = events(mapp, "calibration_refused")
+    assert refused["reason"] == "smile" and refused["distance"] > 1.0
+    assert not events(mapp, "attempt_start") and not events(mapp, "attempt_score")
+    steps(mapp, REFUSED_S + 0.3)
+    assert scene.calibration.state == "hold" and scene.calibration.progress > 0  # again
+    steps(mapp, HOLD_STILL_S + REFUSED_S)
+    assert scene.calibration.refusals == 2 and scene.skip_button.toggled  # a grown-up helps
+    t_skip = mapp.time
+    tap_button(mapp, scene, "skip_calibration")
+    assert scene.calibrated and scene.shown_joints is scene._joints
+    assert all(b.visible for b in scene.target_buttons)
+    (start,) = events(mapp, "attempt_start")
+    assert start["target"] == "joy" and scene.attempt.started == pytest.approx(t_skip, abs=0.1)
+    steps(mapp, 2.0)
+    (ok,) = events(mapp, "attempt_success")
+    assert ok["time_to_success"] >= 1.0  # held for a second, never a success at t = 0
+
+
+def test_an_accepted_calm_face_is_the_neutral(mapp):
+    # the judge takes the astronaut's smile as her calm face: then the smile is her neutral,
+    # the neutral pose matches, and the attempt begins when the step ends
+    from game.camera.calibration import HOLD_STILL_S, INTRO_S
+
     scene = mirror(mapp, calibrate=True, threshold=50, targets=[("neutral", Pose())])
-    steps(mapp, 0.2)
-    assert scene.stage == "calibrate" and scene.status_text() == "Make a calm face"
-    assert 0 < scene.result.calibration < 1
-    assert scene.score is None and not events(mapp, "attempt_score")
-    steps(mapp, 1.0)
-    assert events(mapp, "calibrated")
-    assert scene.stage in ("play", "celebrate")
+    scene.calibration.judge = accept_any
+    steps(mapp, INTRO_S + HOLD_STILL_S + 0.2)
+    (cal,) = events(mapp, "calibrated")
+    assert cal["frames"] >= 0.9 * HOLD_STILL_S / DT
+    assert scene.stage in ("play", "celebrate") and scene.calibration.neutral is not None
+    assert len(events(mapp, "attempt_start")) == 1
+    assert scene.attempt.started >= INTRO_S + HOLD_STILL_S - DT
     steps(mapp, 1.5)
     assert scene.score.overall > 90
-    assert events(mapp, "attempt_success")
+    (ok,) = events(mapp, "attempt_success")
+    assert ok["time_to_success"] >= 1.0
+
+
+def test_a_moving_face_does_not_fill_the_ring(mapp):
+    from tests.game.test_mimic import astronaut_smiling_less
+
+    smile, less = astronaut_bgr(), astronaut_smiling_less()
+    scene = mirror(mapp, source=ArraySource([smile] * 5 + [less] * 5, loop=True), calibrate=True)
+    scene.calibration.judge = accept_any
+    steps(mapp, 4.0)
+    assert not scene.calibrated and scene.calibration.progress < 0.5
+    assert scene.status_text() == "Hold still, like a statue..."
+    assert not events(mapp, "calibrated")
+
+
+def test_a_grown_up_can_redo_the_calm_face(mapp):
+    scene = mirror(mapp, calibrate=True, threshold=50)
+    scene.calibration.judge = accept_any
+    steps(mapp, 3.5)
+    assert scene.stage in ("play", "celebrate") and scene.redo_button.visible
+    tap_button(mapp, scene, "redo_calibration")
+    assert scene.stage == "calibrate" and not scene.redo_button.visible
+    assert scene.shown_joints is scene._calm_joints
+    assert events(mapp, "attempt_end")[-1]["status"] in ("abandoned", "done")
+    assert events(mapp, "calibration_redo")
+    steps(mapp, 3.5)
+    assert len(events(mapp, "calibrated")) == 2 and scene.stage in ("play", "celebrate")
+    assert len(events(mapp, "attempt_start")) == 2
 
 
 def test_calibration_can_be_skipped(mapp):
     scene = mirror(mapp, calibrate=True, threshold=50)
     steps(mapp, 0.1)
+    assert scene.find_button("skip_calibration").visible
     tap_button(mapp, scene, "skip_calibration")
     steps(mapp, 0.5)
     assert scene.stage == "play" and scene.score.overall > 50  # the prior neutral: joy matches
