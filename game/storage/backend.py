@@ -260,6 +260,87 @@ class SqliteBackend(Backend):
             self._con.close()
 
 
+WAL_MAGIC = 0x377F0682
+WAL_CHECK_MAX_BYTES = 256 * 1024 * 1024  # larger logs are not checked (logged)
+
+
+def _wal_checksum(data: bytes, s0: int, s1: int, big_endian: bool) -> tuple[int, int]:
+    """SQLite's WAL checksum (https://www.sqlite.org/fileformat.html#checksum_algorithm)."""
+    import numpy as np
+
+    words = np.frombuffer(data, dtype=">u4" if big_endian else "<u4").tolist()
+    m = 0xFFFFFFFF
+    for i in range(0, len(words), 2):
+        s0 = (s0 + words[i] + s1) & m
+        s1 = (s1 + words[i + 1] + s0) & m
+    return s0, s1
+
+
+def wal_damage(path: Path) -> str | None:
+    """Why the ``-wal`` beside ``path`` silently loses committed changes, or None.
+
+    SQLite stops reading its write-ahead log at the first frame whose checksum fails and
+    drops everything after it without a word. A bad frame followed (at or after it) by a
+    commit frame of the same log generation means committed changes would vanish; a torn
+    tail without a commit after it (a power cut mid-write) is normal and not reported."""
+    wal = Path(path).with_name(Path(path).name + "-wal")
+    try:
+        size = wal.stat().st_size
+    except OSError:
+        return None
+    if size <= 32:
+        return None
+    if size > WAL_CHECK_MAX_BYTES:
+        log.info("%s: %d bytes, not checked", wal, size)
+        return None
+    data = wal.read_bytes()
+    magic, _version, page_size = (int.from_bytes(data[i : i + 4], "big") for i in (0, 4, 8))
+    if magic & 0xFFFFFFFE != WAL_MAGIC or page_size < 512 or page_size & (page_size - 1):
+        return "its -wal file has a damaged header: every change in it would be dropped"
+    big = bool(magic & 1)
+    salts = data[16:24]
+    s0, s1 = _wal_checksum(data[:24], 0, 0, big)
+    if (s0, s1) != (int.from_bytes(data[24:28], "big"), int.from_bytes(data[28:32], "big")):
+        return "its -wal file has a damaged header: every change in it would be dropped"
+    frame = 24 + page_size
+    bad = None
+    n_frames = (len(data) - 32) // frame
+    for i in range(n_frames):
+        off = 32 + i * frame
+        head = data[off : off + 24]
+        if head[8:16] != salts:
+            if bad is None:
+                return None  # an older generation's leftovers: SQLite's normal end of log
+            continue
+        commit = int.from_bytes(head[4:8], "big")
+        if bad is None:
+            s0, s1 = _wal_checksum(head[:8] + data[off + 24 : off + frame], s0, s1, big)
+            if (s0, s1) != (int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")):
+                bad = i
+        if bad is not None and commit:
+            return (
+                f"its -wal file is damaged at frame {bad + 1} of {n_frames}: committed "
+                "changes after it would be silently dropped"
+            )
+    return None
+
+
+def keep_wal_copy(path: Path, reason: str = "damaged-wal") -> Path:
+    """Copy the ``-wal`` of ``path`` to ``<name>-wal.<reason>-<UTC time>`` (kept for a person;
+    SQLite then opens what it can read)."""
+    import shutil
+
+    wal = Path(path).with_name(Path(path).name + "-wal")
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    target = wal.with_name(f"{wal.name}.{reason}-{stamp}")
+    n = 1
+    while target.exists():
+        n += 1
+        target = wal.with_name(f"{wal.name}.{reason}-{stamp}-{n}")
+    shutil.copy2(wal, target)
+    return target
+
+
 def set_aside(path: Path, reason: str) -> Path:
     """Move ``path`` (and its -wal / -shm companions) to ``<name>.<reason>-<UTC time>``; the
     data is kept for a person to look at, never deleted. Returns the new path."""

@@ -213,5 +213,5 @@ class SetAside:
 
     original: str
     moved_to: str
-    reason: str  # "corrupt" or "foreign"
+    reason: str  # "corrupt", "foreign" or "damaged-wal" (a copy of the -wal was kept)
     detail: str

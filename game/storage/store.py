@@ -22,7 +22,9 @@ from game.storage.backend import (
     PostgresBackend,
     SqliteBackend,
     inspect_sqlite_file,
+    keep_wal_copy,
     set_aside,
+    wal_damage,
 )
 from game.storage.errors import (
     DatabaseCorrupt,
@@ -763,6 +765,17 @@ def open_storage(
             raise
     path = _sqlite_path(url, data_dir)
     moved: SetAside | None = None
+    try:
+        damage = None if path.is_dir() else wal_damage(path)
+    except OSError as exc:
+        damage = f"its -wal file cannot be read ({exc})"
+    if damage:
+        # Kept whole for a person (or a recovery tool); the database opens with what SQLite
+        # can read, and the therapist area says what happened.
+        copy = keep_wal_copy(path)
+        detail = f"{path}: {damage}; a copy of the -wal was kept at {copy}"
+        moved = SetAside(str(path) + "-wal", str(copy), "damaged-wal", detail)
+        log.error("%s", detail)
     try:
         inspect_sqlite_file(path)
     except (DatabaseCorrupt, ForeignDatabase) as exc:
