@@ -46,6 +46,9 @@ LID_PHI = 58.0  # yaw of the outer/inner lid joints on the rim (degrees, eye fra
 LID_GROW, LID_POW, LID_SPAN, LID_FORWARD = 0.45, 0.5, 88.0, 0.35
 LID_WPOW = 3.0
 MOUTH_GAP = 0.00002  # half the opening between the closed lips
+HAIR_EDGE = 0.012  # the hair shell's height over the skin at the hairline
+HAIR_FALL = 3.0  # how fast it sinks below the skin outside the hairline (per unit of y)
+SHADE_DETAIL = 0.2  # the share of the skin's real normal in its shading (_shading_proxy)
 
 
 CHOICES = {
@@ -180,7 +183,9 @@ class Head:
         u, v = np.asarray(u, np.float64), np.asarray(v, np.float64)
         return np.stack([np.sin(v) * np.sin(u), np.cos(v), np.sin(v) * np.cos(u)], axis=-1)
 
-    def point(self, u, v) -> np.ndarray:
+    def point(self, u, v, detail: bool = True) -> np.ndarray:
+        """The head at (u, v). ``detail=False`` leaves out the small bumps (cheeks, brow ridge,
+        lid folds, chin, lips): the big form the toon bands follow (shading normals)."""
         pr = self.pr
         d = self.direction(u, v)
         r_e = 1.0 / np.sqrt(
@@ -191,6 +196,8 @@ class Head:
         fz = self.front_z
         # fuller cranium at the back and top, a rounder forehead
         r += pr.forehead * _gauss(b, (0, 0.55, fz(0, 0.55)), (0.5, 0.3, 0.5))
+        if not detail:
+            return self._taper(d * r[..., None], d)
         for s in (-1, 1):
             cx = 0.42 * s
             r += pr.cheek_puff * _gauss(b, (cx, pr.cheek_y, fz(cx, pr.cheek_y)), (0.2, 0.18, 0.3))
@@ -217,8 +224,11 @@ class Head:
         r += 0.018 * _gauss(
             b, (0, pr.mouth_y, fz(0, pr.mouth_y)), (pr.mouth_width * 0.45, 0.06, 0.3)
         )
-        p = d * r[..., None]
-        # narrower jaw and chin
+        return self._taper(d * r[..., None], d)
+
+    def _taper(self, p: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """A narrower jaw and chin."""
+        pr = self.pr
         low = geo.smoothstep(0.0, -1.0, p[..., 1])
         p[..., 0] *= 1 - pr.jaw_taper * low
         p[..., 2] *= 1 - 0.25 * pr.jaw_taper * low * geo.smoothstep(0.0, -1.0, d[..., 2])
@@ -262,6 +272,8 @@ class FaceModel:
 
     vertices: np.ndarray
     faces: np.ndarray
+    normals: np.ndarray  # (V, 3) shading normals (the renderer's vertex normals)
+    lip_seam: np.ndarray  # (K, 2) vertex pairs (upper lip's edge, lower lip's) where they meet
     parts: np.ndarray
     skin_indices: np.ndarray
     skin_weights: np.ndarray
@@ -330,6 +342,7 @@ class _Builder:
             fparts[inside] = P[part]
             assigned |= inside
         self.ref_skin = (verts.copy(), faces.copy())
+        proxy_n, keep = self._shading_proxy(params, faces)
 
         # the slit: lower-lip copies of the mouth row between the corners
         row0 = 1 + k_m * nu
@@ -389,12 +402,48 @@ class _Builder:
         self.skin_index = len(self.pieces)
         self.pieces.append(piece)
         self.n_skin_grid = n_skin
+        # shading normals of every skin-piece vertex: the grid's own, the slit's copies take
+        # their row's, the pouch (keep = 1) keeps its real normals
+        self.shade_proxy = np.zeros((len(verts), 3))
+        self.shade_keep = np.ones(len(verts))
+        self.shade_proxy[: len(params)], self.shade_keep[: len(params)] = proxy_n, keep
+        self.shade_proxy[dup_ids] = proxy_n[row0 + inner_cols]
+        self.shade_keep[dup_ids] = keep[row0 + inner_cols]
         mid = int(np.argmin(np.abs(pu[upper_ids])))
         self.anchor["lip_inner_top"] = (self.skin_index, int(upper_ids[mid]))
         self.anchor["lip_inner_bottom"] = (self.skin_index, int(lower_ids[mid]))
         self.anchor["mouth_corner_R"] = (self.skin_index, int(upper_ids[0]))
         self.anchor["mouth_corner_L"] = (self.skin_index, int(upper_ids[-1]))
         return piece
+
+    def _shading_proxy(self, params, faces):
+        """Normals of the head's big form at the skin grid, and how much of the real normal to
+        keep (``keep``, 0..1) per grid vertex.
+
+        The toon bands are hard edges on n·l: on the real skin every small bump (the cheek
+        puffs, the chin, the lid folds, the lip fullness and the neutral smile's lift across
+        the cheeks) bends the shadow edge into blotches, which on the side away from the key
+        light read as a bruise on the cheek and jaw. Shading with the normals of the smooth
+        form (ellipsoid, forehead, jaw taper) gives one clean crescent; the nose and the
+        muzzle keep their real normals, so they still look round."""
+        pr = self.pr
+        proxy = self.head.point(params[:, 0], params[:, 1], detail=False)
+        n = np.asarray(trimesh.Trimesh(proxy, faces, process=False).vertex_normals, np.float64)
+        real = self.head.point(params[:, 0], params[:, 1])
+        keep = np.full(len(params), SHADE_DETAIL)
+        if pr.nose != "none":
+            sz = pr.nose_size
+            near = _gauss(real[:, :2], (0, pr.nose_y), (1.3 * sz, 1.1 * sz))
+            keep = np.maximum(keep, near * (real[:, 2] > 0))
+        if pr.muzzle:
+            sx, sy = pr.muzzle_size
+            near = _gauss(real[:, :2], (0, pr.mouth_y + 0.13), (sx * 0.8, sy * 0.9))
+            keep = np.maximum(keep, 0.8 * near * (real[:, 2] > 0))
+        # the lips keep their roundness and the line between them
+        lip_h = 0.6 * (pr.lip_upper + pr.lip_lower)
+        near = _gauss(real[:, :2], (0, pr.mouth_y), (0.42 * pr.mouth_width, lip_h))
+        keep = np.maximum(keep, 0.9 * near * (real[:, 2] > 0))
+        return n, keep
 
     def skin_point(self, params):
         """The skin at parameters (n, 2): the head plus the neutral smile (corners lifted)."""
@@ -836,8 +885,9 @@ class _Builder:
             return
         head = self.head
         nu, nv = pr.hair_cols, pr.hair_rows
-        u = np.linspace(-np.pi, np.pi, nu, endpoint=False)
-        v = np.linspace(0, np.pi, nv + 2)[1:-1]
+        # denser at the front and around the hairline's height, where the edge is in view
+        u = _density_grid(nu, -np.pi, np.pi, 0.0, 0.9, 2.0, endpoint=False)
+        v = _density_grid(nv + 2, 0.0, np.pi, 0.3 * np.pi, 0.35, 1.5, endpoint=True)[1:-1]
         uu, vv = np.meshgrid(u, v)
         params = np.column_stack([uu.ravel(), vv.ravel()])
 
@@ -873,7 +923,6 @@ class _Builder:
         au = np.abs(params[:, 0])
         line = hairline(params)
         y = base[:, 1]
-        inside = (y - line >= -4e-3).astype(np.float64)
         thick = pr.hair_thickness * (0.55 + 0.45 * geo.smoothstep(-0.2, 0.8, y))
         if pr.hair == "bob":
             thick = thick + 0.06 * geo.smoothstep(0.3, -0.4, y) * (au > 1.0)
@@ -882,11 +931,19 @@ class _Builder:
             cdir = np.array([np.sin(ang) * 0.45, 0.88, 0.35 + 0.1 * np.cos(ang * 3)])
             cdir /= np.linalg.norm(cdir)
             thick = thick + 0.13 * np.exp(-((1 - d @ cdir) / 0.012)) ** 1.0
-        # outside the hairline the shell sinks deep into the head (hidden, and never in view
-        # through an open mouth): the hairline is where the shell crosses the skin
-        verts = (base * 0.45) * (1 - inside[:, None]) + (base + d * thick[:, None]) * inside[
-            :, None
-        ]
+        # The shell's height over the skin is one continuous function of the signed distance
+        # to the hairline: rising from just above the skin (HAIR_EDGE) on the line to the full
+        # thickness inside, falling steadily below the skin outside, then deep into the head
+        # (hidden, and never in view through an open mouth). The hairline in view is where the
+        # shell crosses the skin, so between two vertices it lands where this height crosses
+        # zero: on the contour. (A jump from the full thickness to deep inside made that
+        # crossing land at a different place in every triangle: a jagged edge with notches.)
+        s = y - line
+        rise = geo.smoothstep(0.0, 0.06, s)
+        height = np.where(s >= 0, HAIR_EDGE + (thick - HAIR_EDGE) * rise, HAIR_EDGE + HAIR_FALL * s)
+        deep = -0.55 * np.linalg.norm(base, axis=1)
+        height = np.maximum(height, deep)
+        verts = base + d * height[:, None]
         verts = np.vstack(
             [
                 head.point(0.0, 0.0) + [0, pr.hair_thickness, 0],
@@ -1231,6 +1288,12 @@ def generate(pr: FaceParams) -> FaceModel:
             dense[rows] = w_skin[np.nonzero(grid)[0][near]]
     skin_w = top_influences(dense)
 
+    # --- shading normals: smooth across part seams, the skin's from its big form -------------
+    normals = np.array(trimesh.Trimesh(verts, faces, process=False).vertex_normals, np.float64)
+    keep = b.shade_keep[:, None]
+    mixed = keep * normals[srows] + (1 - keep) * b.shade_proxy
+    normals[srows] = mixed / np.linalg.norm(mixed, axis=1, keepdims=True).clip(1e-12)
+
     # --- split parts, semantic anchors -------------------------------------------------------
     out_v, out_f, vparts, source = geo.split_by_part(verts, faces, fparts)
     first = np.full(len(verts), -1)
@@ -1260,9 +1323,16 @@ def generate(pr: FaceParams) -> FaceModel:
     from engine.character import SEMANTIC_POINTS
 
     semantic = np.array([first[sem[n]] for n in SEMANTIC_POINTS], np.int64)
+    # the lips' edges between the corners: the slit's upper row and its lower-lip copies
+    off = offsets[sk]
+    lip_seam = np.column_stack(
+        [first[off + b.upper_seam[1:-1]], first[off + b.lower_seam[1:-1]]]
+    ).astype(np.int64)
     return FaceModel(
         vertices=out_v,
         faces=out_f,
+        normals=normals[source].astype(np.float32),
+        lip_seam=lip_seam,
         parts=vparts.astype(np.int32),
         skin_indices=skin_w.indices[source],
         skin_weights=skin_w.weights[source],

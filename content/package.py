@@ -34,7 +34,7 @@ from content import layout as L
 from engine.canvas import Rect
 from engine.character import PART_ID, PARTS, SEMANTIC_POINTS, Character, SemanticAnchors
 from engine.files import FileFormatError, load_json, require
-from engine.rig import Joint, Region, Rig
+from engine.rig import Joint, LipSeam, Region, Rig
 from engine.skinning import SkinWeights
 from engine.weights import auto_weights
 
@@ -294,10 +294,23 @@ def _generated(data: dict, folder: Path, path: Path) -> Character:
         o = overrides.get(r, {})
         d = float(o.get("d", arrays["default_d"][k]))
         regions.append(Region(r, L.REGION_JOINTS[r], L.CANVASES[r], d))
-    mesh = trimesh.Trimesh(arrays["vertices"], arrays["faces"], process=False)
+    mesh = trimesh.Trimesh(
+        arrays["vertices"],
+        arrays["faces"],
+        vertex_normals=arrays["normals"],
+        process=False,
+    )
     surface = trimesh.Trimesh(arrays["ref_vertices"], arrays["ref_faces"], process=False)
     skin = SkinWeights(arrays["skin_indices"], arrays["skin_weights"], len(joints))
-    rig = Rig(L.LAYOUT_ID, joints, tuple(regions), surface, skin)
+    seam = arrays["lip_seam"]
+    rig = Rig(
+        L.LAYOUT_ID,
+        joints,
+        tuple(regions),
+        surface,
+        skin,
+        lip_seam=LipSeam.from_vertices(skin, arrays["vertices"], seam[:, 0], seam[:, 1]),
+    )
     sem = arrays["semantic"].astype(np.int64)
     anchors = SemanticAnchors(
         SEMANTIC_POINTS, np.repeat(sem[:, None], 3, axis=1), np.tile([1.0, 0.0, 0.0], (len(sem), 1))
@@ -327,6 +340,10 @@ def _model_ok(a: dict) -> bool:
             and len(f) > 0
             and int(f.max()) < len(v)
             and a["parts"].shape == (len(v),)
+            and a["normals"].shape == (len(v), 3)
+            and a["lip_seam"].ndim == 2
+            and a["lip_seam"].shape[1] == 2
+            and (len(a["lip_seam"]) == 0 or int(a["lip_seam"].max()) < len(v))
             and a["skin_indices"].shape == (len(v), 4)
             and a["skin_weights"].shape == (len(v), 4)
             and a["joints"].shape == (len(L.JOINTS), 3)

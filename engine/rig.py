@@ -35,6 +35,21 @@ class LayoutMismatch(ValueError):
 
 
 @dataclass(frozen=True, eq=False)
+class LipSeam:
+    difference: np.ndarray  # (K, J)
+    gap: np.ndarray  # (K,)
+
+    @classmethod
+    def from_vertices(cls, skin: SkinWeights, vertices, upper, lower) -> LipSeam:
+        """From a render mesh's skin weights and the vertex indices of its lip edges."""
+        w = skin.matrix
+        vertices = np.asarray(vertices, np.float64)
+        diff = np.asarray((w[np.asarray(upper)] - w[np.asarray(lower)]).todense(), np.float64)
+        gap = np.maximum(vertices[upper, 1] - vertices[lower, 1], 0.0)
+        return cls(diff, gap)
+
+
+@dataclass(frozen=True, eq=False)
 class Rig:
     """Joints + regions + the hidden reference mesh R_m (the undeformed surface joints slide
     on). ``skin`` holds the sparse skin weights of the render mesh, when there is one.
@@ -47,6 +62,11 @@ class Rig:
     surface: trimesh.Trimesh
     skin: SkinWeights | None = None
     ray_offset: float = 0.0
+    # the lip edges, for keeping the lips from crossing (engine.solve.keep_lips_apart): one row
+    # per pair of skin vertices that meet where the lips close (upper edge, lower edge),
+    # ``difference`` (K, J) = the upper vertex's skin weights minus the lower one's,
+    # ``gap`` (K,) their neutral height difference (≥ 0)
+    lip_seam: LipSeam | None = None
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -25,8 +25,16 @@ from engine.solve import neutral_curve
 log = logging.getLogger(__name__)
 
 FRONT_YAW, FRONT_PITCH = 0.0, 0.0
-PITCH_LIMIT = 60.0
-YAW_LIMIT = 80.0
+# Orbiting is gentle and bounded: a drag across the whole panel's width turns the head by
+# ORBIT_PANEL_DEG (120 px on a 700 px panel: about 12°, not 60°), the angle approaches the
+# limits softly (tanh) and never passes them, and on release the head springs back to the
+# front (SPRING_S: the time constant). At these limits the far eye stays inside the head's
+# outline (tests/render/test_characters.py checks every shipped character at the corners).
+YAW_LIMIT = 30.0
+PITCH_LIMIT = 18.0
+LIMITS = np.array([YAW_LIMIT, PITCH_LIMIT])
+ORBIT_PANEL_DEG = 70.0
+SPRING_S = 0.1
 ZOOM = 0.8
 
 
@@ -97,6 +105,8 @@ class AvatarView:
         self.app = app
         self.size = (max(16, int(size[0])), max(16, int(size[1])))
         self.yaw, self.pitch = FRONT_YAW, FRONT_PITCH
+        self._drag = np.zeros(2)  # the drag so far, in degrees before the soft limit
+        self._springing = False
         self.character = character
         self.backend = "software"
         self._renderer = None
@@ -131,11 +141,37 @@ class AvatarView:
         return cam.orbit(target, distance * ZOOM * fit, self.yaw, self.pitch, w, h)
 
     def orbit(self, dx_px: float, dy_px: float) -> None:
-        self.yaw = float(np.clip(self.yaw - dx_px * 0.35, -YAW_LIMIT, YAW_LIMIT))
-        self.pitch = float(np.clip(self.pitch + dy_px * 0.35, -PITCH_LIMIT, PITCH_LIMIT))
+        """Turn the head by a drag of (dx, dy) pixels (gently, within the limits)."""
+        per_px = ORBIT_PANEL_DEG / max(self.size[0], 1)
+        self._drag += (-dx_px * per_px, dy_px * per_px)
+        # past the limits the drag only piles up a little (the head is already there)
+        self._drag = np.clip(self._drag, -1.5 * LIMITS, 1.5 * LIMITS)
+        self._springing = False
+        self._apply_drag()
+
+    def release(self) -> None:
+        """The finger is off: spring back to the front (over a few frames, in update())."""
+        self._springing = bool(np.any(self._drag))
+
+    def update(self, dt: float) -> bool:
+        """Advance the spring; True while the head is still turning back."""
+        if not self._springing:
+            return False
+        self._drag *= float(np.exp(-max(dt, 0.0) / SPRING_S))
+        if np.abs(self._drag).max() < 0.3:
+            self._drag[:] = 0.0
+            self._springing = False
+        self._apply_drag()
+        return self._springing
+
+    def _apply_drag(self) -> None:
+        self.yaw = FRONT_YAW + float(YAW_LIMIT * np.tanh(self._drag[0] / YAW_LIMIT))
+        self.pitch = FRONT_PITCH + float(PITCH_LIMIT * np.tanh(self._drag[1] / PITCH_LIMIT))
 
     def face_front(self) -> None:
-        self.yaw, self.pitch = FRONT_YAW, FRONT_PITCH
+        self._drag[:] = 0.0
+        self._springing = False
+        self._apply_drag()
 
     @property
     def is_front(self) -> bool:

@@ -777,6 +777,8 @@ class BuildAFaceScene(UIScene):
                 self.editor.preview(None)
             self.selected = role["region"]
         elif kind == "orbit":
+            if not any(r["role"] == "orbit" for r in self.roles.values()):
+                self.view.release()  # the head springs back to the front
             if role.get("tap") and not cancelled:
                 local = (ev.x - self.avatar_rect.x, ev.y - self.avatar_rect.y)
                 region = self.view.pick_region(*local)
@@ -817,6 +819,7 @@ class BuildAFaceScene(UIScene):
     # --- update / draw ----------------------------------------------------------------------
     def update(self, dt: float) -> None:
         super().update(dt)
+        self.view.update(dt)
         if self._stroke_dirty:  # the region follows the stroke live
             self._stroke_dirty = False
             for role in self.roles.values():

@@ -240,3 +240,87 @@ def test_presets_solve_everywhere_in_the_right_direction(characters):
         # fear: AU5 lids up, AU26 jaw drop
         assert np.all(sol["fear"][lids, 1] > n[lids, 1])
         assert sol["fear"][idx["chin"], 1] < n[idx["chin"], 1]
+
+
+def _key_light_along(c, normals, axis: int, lo, hi, across, skip=(0.0, 0.0)):
+    """How much n·l (the toon bands' input) goes back and forth along lines of the front skin:
+    per line, total variation minus the net change (0 = monotone: each band edge is crossed
+    once). Lines run along ``axis`` (0 = x, rows; 1 = y, columns) inside [lo, hi]; lines at
+    ``skip`` (lo, hi) are left out."""
+    from engine.render.renderer import KEY_LIGHT
+
+    v = np.asarray(c.mesh.vertices)
+    light = np.asarray(KEY_LIGHT) / np.linalg.norm(KEY_LIGHT)
+    nl = np.asarray(normals) @ light
+    skin = (c.parts == PARTS.index("skin")) & (v[:, 2] > 0.2)
+    other = 1 - axis
+    worst = 0.0
+    for at in np.arange(across[0], across[1], 0.01):
+        if skip[0] <= at <= skip[1]:
+            continue
+        m = skin & (np.abs(v[:, other] - at) < 0.004) & (v[:, axis] > lo) & (v[:, axis] < hi)
+        if m.sum() < 4:
+            continue
+        bins = np.floor(v[m, axis] / 0.03)  # averaged in 0.03 steps: two rows of the grid
+        s = np.array([nl[m][bins == b].mean() for b in np.unique(bins)])
+        if len(s) < 3:
+            continue
+        worst = max(worst, float(np.abs(np.diff(s)).sum() - abs(s[-1] - s[0])))
+    return worst
+
+
+def test_toon_bands_follow_the_big_form_on_cheeks_and_jaw(characters):
+    """The shadow side of the face (away from the key light: the cheek and jaw on the
+    screen's right) gets one clean shadow crescent, not blotches: the shading normals' n·l
+    only falls going outwards and downwards there, so no band edge wraps around the cheek
+    puff or the chin (which made a bruise-like patch). The real normals do wiggle there."""
+    for cid, c in characters.items():
+        n = c.mesh.vertex_normals
+        columns = _key_light_along(c, n, 1, -0.85, -0.1, (0.25, 0.75))
+        s = c.semantic_points()
+        lips = (s["lip_bottom"][1] - 0.04, s["lip_top"][1] + 0.04)  # the lips keep their form
+        rows = _key_light_along(c, n, 0, 0.25, 0.8, (-0.75, -0.1), skip=lips)
+        assert columns < 0.02 and rows < 0.02, (cid, columns, rows)
+        real = trimesh.Trimesh(c.mesh.vertices, c.mesh.faces, process=False).vertex_normals
+        assert _key_light_along(c, real, 1, -0.85, -0.1, (0.25, 0.75)) > 0.03, cid
+
+
+def _lip_edges(c):
+    """Pairs (upper-lip edge vertex, lower-lip edge vertex) meeting where the lips close:
+    coincident at neutral, one skinned by the upper lip's joints, the other by the lower's."""
+    idx = c.rig.joint_index
+    w = c.rig.skin.matrix.toarray()
+    v = np.asarray(c.mesh.vertices)
+    up = [idx[n] for n in ("lip_upper_R", "lip_upper_mid", "lip_upper_L")]
+    lo = [idx[n] for n in ("lip_lower_R", "lip_lower_mid", "lip_lower_L")]
+    hw = c.rig.neutral[idx["mouth_corner_L"], 0]
+    near = (np.abs(v[:, 0]) < 0.97 * hw) & (v[:, 2] > 0)
+    upper = np.nonzero(near & (w[:, up].sum(1) > 1e-3) & (w[:, lo].sum(1) < 1e-6))[0]
+    lower = np.nonzero(near & (w[:, lo].sum(1) > 1e-3) & (w[:, up].sum(1) < 1e-6))[0]
+    pairs = []
+    for i in lower[np.argsort(v[lower, 0])]:  # copies: same x and z, the upper a hair above
+        same = upper[np.linalg.norm(v[upper][:, [0, 2]] - v[i, [0, 2]], axis=1) < 1e-9]
+        same = same[(v[same, 1] >= v[i, 1]) & (v[same, 1] - v[i, 1] < 1e-3)]
+        pairs += [(k, i) for k in same]
+    return np.array(pairs)
+
+
+def test_lips_never_cross_under_random_strokes(characters):
+    """Random strokes on both lips (and the jaw), far past the other lip: the upper lip's edge
+    stays above (or on) the lower lip's everywhere between the corners. Without the solve's lip order, most of these strokes tore the
+    mouth (the upper lip drawn below the lower one)."""
+    rng = np.random.default_rng(14)
+    for cid, c in characters.items():
+        pairs = _lip_edges(c)
+        assert len(pairs) >= 10, cid
+        for trial in range(40):
+            strokes = {}
+            for region in ("mouth_upper", "mouth_lower", "jaw"):
+                if region == "jaw" and trial % 3:
+                    continue
+                ys = rng.uniform(-0.1, 1.1, 3)
+                strokes[region] = stroke_through([(0.0, ys[0]), (0.5, ys[1]), (1.0, ys[2])])
+            j = solve(c.rig, sketch_pose(c.rig, strokes))
+            pv = c.posed_vertices(j)
+            gap = pv[pairs[:, 0], 1] - pv[pairs[:, 1], 1]
+            assert gap.min() > -1e-4, (cid, trial, gap.min())

@@ -191,14 +191,23 @@ def test_stroke_leaving_the_face_uses_a_billboard(face):
     assert curve is not None and curve.kind == "billboard"
 
 
-def test_orbit_by_right_drag_and_two_fingers_then_face_front(face):
+def test_orbit_is_gentle_clamped_and_springs_back(face):
+    """120 px of drag turns the head a little (it used to be ~60°), a long drag stops at the
+    limits, two fingers tilt it, and on release it springs back to the front."""
+    from game.avatar_view import PITCH_LIMIT, YAW_LIMIT
+
     app, scene = face
     ar = scene.avatar_rect
     c = ar.center
-    drag(app, line(c, (c[0] + 120, c[1]), 6), button=3)
-    assert abs(scene.view.yaw) > 20
-    tap_button(app, scene, "face_front")
-    assert scene.view.is_front
+    drag(app, line(c, (c[0] + 120, c[1]), 6), button=3, release=False)
+    assert 4 < abs(scene.view.yaw) < 20, scene.view.yaw
+    for k in range(1, 30):  # on and on, far past the panel
+        app.step(DT, [gi.mouse_move(c[0] + 120 + 60 * k, c[1], buttons=(1, 0, 0))])
+    assert YAW_LIMIT * 0.9 < abs(scene.view.yaw) <= YAW_LIMIT
+    app.step(DT, [gi.mouse_up(c[0] + 1800, c[1], button=3)])
+    for _ in range(40):  # two thirds of a second
+        app.step(DT, [])
+    assert scene.view.is_front and scene.view.yaw == 0.0
     size = app.size
     app.step(
         DT,
@@ -211,18 +220,21 @@ def test_orbit_by_right_drag_and_two_fingers_then_face_front(face):
         app.step(
             DT,
             [
-                gi.finger(gi.MOVE, 1, c[0] - 50, c[1] + 10 * k, size),
-                gi.finger(gi.MOVE, 2, c[0] + 50, c[1] + 10 * k, size),
+                gi.finger(gi.MOVE, 1, c[0] - 50, c[1] + 30 * k, size),
+                gi.finger(gi.MOVE, 2, c[0] + 50, c[1] + 30 * k, size),
             ],
         )
+    assert 3 < abs(scene.view.pitch) <= PITCH_LIMIT and not scene.editor.pose.curves
     app.step(
         DT,
         [
-            gi.finger(gi.UP, 1, c[0] - 50, c[1] + 70, size),
-            gi.finger(gi.UP, 2, c[0] + 50, c[1] + 70, size),
+            gi.finger(gi.UP, 1, c[0] - 50, c[1] + 210, size),
+            gi.finger(gi.UP, 2, c[0] + 50, c[1] + 210, size),
         ],
     )
-    assert abs(scene.view.pitch) > 10 and not scene.editor.pose.curves
+    for _ in range(40):
+        app.step(DT, [])
+    assert scene.view.is_front
 
 
 def test_every_tap_is_logged(face):
@@ -297,3 +309,31 @@ def test_back_and_in_again_keeps_the_face_and_timeline(face):
     app.go_attract()  # the kiosk's idle reset forgets it
     fresh = BuildAFaceScene(app)
     assert not fresh.editor.pose.curves and not fresh.keys
+
+
+def test_eyes_stay_inside_the_head_at_every_allowed_angle(face):
+    """At the orbit's corners (and the front) every eye vertex seen by the game's camera lies
+    inside the outline of the head's skin: the far eye never pokes out of the face."""
+    from scipy.spatial import Delaunay
+
+    import content
+    from engine.character import PARTS
+    from game.avatar_view import PITCH_LIMIT, YAW_LIMIT
+
+    app, scene = face
+    view = scene.view
+    eye_parts = [PARTS.index(p) for p in ("eye_white", "iris", "pupil", "highlight")]
+    for cid in content.shipped_ids():
+        c = content.load_character(cid)
+        view.set_character(c)
+        v = np.asarray(c.mesh.vertices)
+        eyes = np.isin(c.parts, eye_parts)
+        skin = c.parts == PARTS.index("skin")
+        for yaw in (-YAW_LIMIT, 0.0, YAW_LIMIT):
+            for pitch in (-PITCH_LIMIT, 0.0, PITCH_LIMIT):
+                view.yaw, view.pitch = yaw, pitch
+                p = view.camera.project(v)[:, :2]
+                hull = Delaunay(p[skin][::3])
+                outside = hull.find_simplex(p[eyes]) < 0
+                assert not outside.any(), (cid, yaw, pitch, int(outside.sum()))
+    view.yaw, view.pitch = 0.0, 0.0
