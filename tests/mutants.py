@@ -81,6 +81,25 @@ PLANTS = (
         ("tests/engine/test_equations.py",),
     ),
     Plant(
+        "canvas-no-y-flip",
+        "eq. 3.4: the canvas y (down) mapped to model y (up) without the flip",
+        "engine/canvas.py",
+        """    p = np.array(points, dtype=np.float64)
+    p[:, 1] = canvas.y0 + canvas.y1 - p[:, 1]
+    return affine_map(""",
+        """    p = np.array(points, dtype=np.float64)
+    return affine_map(""",
+        ("tests/engine/test_equations.py",),
+    ),
+    Plant(
+        "skinning-sign",
+        "translation skinning subtracts the joint offsets",
+        "engine/skinning.py",
+        "    return vertices + weights.matrix @ np.asarray(offsets, dtype=np.float64)",
+        "    return vertices - weights.matrix @ np.asarray(offsets, dtype=np.float64)",
+        ("tests/engine/test_skinning_camera.py",),
+    ),
+    Plant(
         "hint-text-missing",
         "a hint sentence missing from HINT_TEXTS (Portuguese would show 'Smile more')",
         "game/camera/texts.py",
