@@ -300,6 +300,13 @@ def main(argv: list[str] | None = None) -> int:
             "passed with the bug in (a hole in the tests); *stale*: the planted text is no longer in",
             "the code (update the plant). Add a plant for every bug a test should have caught.",
             "",
+            "Before issue 16 these survived the suite: `compare-weights-from-difference`,",
+            "`compare-100-only-by-shortcut`, `left-eye-from-right`, `tangent-beyond-p-aux`,",
+            "`hint-text-missing`, `timelines-set-null` (on PostgreSQL), `time-to-success-none`,",
+            "`log-warns-every-event`, `retarget-neutral` (tests that accepted a wrong answer) and",
+            "`gif-fixed-delay`, `import-parts-*`, `render-may-import-game`, `bench-may-import-pygame`",
+            "(no test at all). The PostgreSQL cases run when `BUILDAFACE_TEST_PG_URL` is set.",
+            "",
             f"Last run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
             f"{caught} of {len(rows)} plants caught.",
             "",
