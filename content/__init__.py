@@ -63,7 +63,11 @@ def load_character(id_or_path: str | os.PathLike) -> Character:
     user = user_characters_dir() / text
     if (user / "character.json").exists():
         return load_package(user)
-    known = ", ".join(i.id for i in list_characters())
+    listed = list_characters()
+    for info in listed:  # an imported package whose folder is not named after its id
+        if info.id == text and not info.shipped:
+            return load_package(info.path)
+    known = ", ".join(i.id for i in listed)
     raise FileNotFoundError(f"no character '{text}' (known: {known})")
 
 

@@ -11,9 +11,11 @@ its regions and gets no presets (the notes say so)."""
 from __future__ import annotations
 
 import json
+import logging
 import os
 import re
 import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +33,34 @@ from engine.character import PART_ID, PARTS, SEMANTIC_POINTS
 from engine.files import FileFormatError, dump_json, load_json, require
 from engine.rig import Region
 
+log = logging.getLogger(__name__)
+
 SETUP_SCHEMA = "buildaface.setup/1"
+LARGE_MESH_TRIANGLES = 300_000  # beyond this an import takes minutes and gigabytes (warned)
 NEAR_SURFACE = 0.05  # joints may sit at most this fraction of the mesh's diagonal off it
+
+
+def mesh_notes(mesh) -> list[str]:
+    """Warnings about a mesh that imports but may not behave: very large (slow, memory
+    hungry: the auto weights scale with it), non-manifold edges (shared by more than two
+    triangles: the skinning and the ink lines may tear there)."""
+    notes = []
+    n = len(mesh.faces)
+    if n > LARGE_MESH_TRIANGLES:
+        notes.append(
+            f"a very large mesh ({n:,} triangles): the import and every load of the character "
+            f"take long and use much memory; a mesh under {LARGE_MESH_TRIANGLES:,} triangles "
+            "(decimated) works better"
+        )
+    if n:
+        _, counts = np.unique(np.sort(mesh.edges, axis=1), axis=0, return_counts=True)
+        bad = int(np.count_nonzero(counts > 2))
+        if bad:
+            notes.append(
+                f"the mesh is not manifold: {bad} edge(s) are shared by more than two triangles "
+                "(the face may tear or shade badly there)"
+            )
+    return notes
 
 
 def _joint_table(setup: dict, path) -> dict[str, tuple[str | None, np.ndarray]]:
@@ -168,7 +196,9 @@ def import_mesh(mesh_path, setup_path, out_dir, force: bool = False) -> tuple[Pa
         raise FileNotFoundError(f"setup file not found: {setup_path}")
     setup = load_json(setup_path, SETUP_SCHEMA)
     mesh = load_mesh_file(mesh_path)
-    notes: list[str] = []
+    notes: list[str] = mesh_notes(mesh)
+    for n in notes:
+        log.warning("%s: %s", mesh_path, n)
     layout = setup.get("layout", L.LAYOUT_ID)
     if not isinstance(layout, str) or not layout:
         raise FileFormatError(setup_path, "layout", f'a layout id such as "{L.LAYOUT_ID}"')
@@ -241,12 +271,24 @@ def import_mesh(mesh_path, setup_path, out_dir, force: bool = False) -> tuple[Pa
             estimated.append("nose_base")
         if estimated:
             notes.append("semantic points estimated from the joints: " + ", ".join(estimated))
-    out = Path(out_dir)
-    if out.exists() and any(out.iterdir()):
-        if not force:
-            raise FileExistsError(f"{out} exists and is not empty (use --force to replace it)")
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _check_out(Path(out_dir), force)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.importing-", dir=out.parent))
+    try:
+        _write_package(
+            tmp, mesh, mesh_path, setup, layout, names, region_of, snapped, regions, sem, parts
+        )
+        load_package(tmp)  # proves it loads like a shipped one (errors name the field)
+        _swap_in(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out, notes
+
+
+def _write_package(
+    out, mesh, mesh_path, setup, layout, names, region_of, snapped, regions, sem, parts
+):
+    """The package's files, written into ``out`` (a fresh temporary folder)."""
     mesh.export(out / "mesh.ply")
     stem = re.sub(r"[^a-z0-9_]+", "_", Path(mesh_path).stem.lower()).strip("_") or "imported"
     manifest = {
@@ -273,5 +315,66 @@ def import_mesh(mesh_path, setup_path, out_dir, force: bool = False) -> tuple[Pa
     elif parts is not None:
         manifest["parts"] = parts
     dump_json(out / "character.json", manifest)
-    load_package(out)  # proves it loads like a shipped one (errors name the field)
-    return out, notes
+
+
+# The files an imported package holds (import --force replaces only a folder made of these).
+PACKAGE_FILES = frozenset({"character.json", "mesh.ply", "parts.json"})
+
+
+def package_problem(folder: Path) -> str | None:
+    """Why ``folder`` is not a character package import may replace (None: it is one)."""
+    manifest = folder / "character.json"
+    if not manifest.is_file():
+        return "it has no character.json"
+    try:
+        data = load_json(manifest, SCHEMA)
+    except (FileFormatError, OSError) as exc:
+        return f"its character.json is not a character manifest ({exc})"
+    known = set(PACKAGE_FILES)
+    for key in ("mesh", "parts", "skin_weights"):
+        if isinstance(data.get(key), str) and "/" not in data[key]:
+            known.add(data[key])
+    others = sorted(p.name for p in folder.iterdir() if p.name not in known)
+    if others:
+        listing = ", ".join(others[:3]) + (
+            f" and {len(others) - 3} more" if len(others) > 3 else ""
+        )
+        return f"it holds files that are not part of a character package ({listing})"
+    return None
+
+
+def _check_out(out: Path, force: bool) -> Path:
+    """The absolute output folder, refusing anything import must not overwrite."""
+    out = out.absolute()
+    if out.is_symlink():
+        raise FileExistsError(f"{out} is a symbolic link; give the real folder")
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(f"{out} is a file, not a folder for a character package")
+    if out.exists() and any(out.iterdir()):
+        if not force:
+            raise FileExistsError(f"{out} exists and is not empty (use --force to replace it)")
+        problem = package_problem(out)
+        if problem:
+            raise FileExistsError(
+                f"{out} is not a character package ({problem}); --force replaces only a "
+                "character package: nothing was changed, choose another --out folder"
+            )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _swap_in(tmp: Path, out: Path) -> None:
+    """Put the validated package ``tmp`` at ``out``: the old package (if any) is moved away
+    first and removed only once the new one is in place."""
+    old = None
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        os.replace(out, old / out.name)
+    try:
+        os.replace(tmp, out)
+    except OSError:
+        if old is not None:
+            os.replace(old / out.name, out)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

@@ -67,8 +67,8 @@ def run_characters(args: argparse.Namespace) -> int:
         row = info.as_dict()
         try:
             c = content.load_character(info.path)
-        except (ValueError, OSError) as exc:
-            row["error"] = str(exc)
+        except Exception as exc:  # one broken user package never stops the listing
+            row["error"] = f"{type(exc).__name__}: {exc}" if not str(exc) else str(exc)
         else:
             row["triangles"] = int(len(c.mesh.faces))
             row["joints"] = len(c.rig.joints)
