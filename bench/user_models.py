@@ -196,7 +196,8 @@ def fit_box_convention(limit: int = 400, seed: int = 7) -> dict:
 
     from analysis.detectors import BoxConvention
     from analysis.faces import DlibDetector, FaceTracker, iou
-    from analysis.onnx_models import OnnxDetector, load_model
+    from analysis.onnx_detector import OnnxDetector
+    from analysis.onnx_models import load_model
     from analysis.pipeline import analyze_image
 
     with open(faces_dir() / "labels.csv", encoding="utf-8", newline="") as fh:
@@ -282,7 +283,8 @@ def costs(folder: Path) -> dict[str, float]:
     with_, runs = live(fer)
     out["user_models.live_ms_per_frame_without_classifier"] = round(without, 2)
     out["user_models.live_ms_per_frame_with_classifier"] = round(with_, 2)
-    out["user_models.live_classifier_runs_per_40_frames"] = float(runs)
+    out["user_models.live_frames"] = float(len(frames))
+    out["user_models.live_classifier_runs"] = float(runs)
     # RetinaFace as the live tracker's detector (full detections; HOG confirms tracked faces)
     from analysis.faces import FaceTracker
 

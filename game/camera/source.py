@@ -2,7 +2,8 @@
 
 ``open_camera(app)`` never raises (a missing camera is a state of the source);
 ``shared_tracker()`` loads dlib's 68-point model once per process (seconds: call it off the
-main thread); ``make_analyzer()`` builds an Analyzer on it."""
+main thread), or the user's ONNX models of ``$BUILDAFACE_MODELS``; ``make_analyzer()`` builds
+an Analyzer on it (with the user's classifier, if any)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import threading
 log = logging.getLogger(__name__)
 
 ENV_CAMERA = "BUILDAFACE_CAMERA"  # a camera index, or a video / image / folder standing in
+ENV_MODELS = "BUILDAFACE_MODELS"  # user ONNX models (os.pathsep-separated), docs/analysis.md
 
 
 def open_camera(app):
@@ -49,17 +51,37 @@ def camera_threaded(app) -> bool:
 
 _TRACKER_LOCK = threading.Lock()
 _TRACKER: list = []
+_MODELS: list = []
+
+
+def user_models():
+    """The user ONNX models named by ``$BUILDAFACE_MODELS`` (landmarks, classifier, detector),
+    loaded once per process; a refused one is logged once and the built-in dlib path stays."""
+    with _TRACKER_LOCK:
+        if not _MODELS:
+            from analysis.onnx_models import UserModels, load_user_models
+
+            paths = [p for p in os.environ.get(ENV_MODELS, "").split(os.pathsep) if p.strip()]
+            models = load_user_models(paths) if paths else UserModels()
+            for r in models.reports:
+                if r.status == "refused" or r.message:
+                    log.warning("%s: %s", ENV_MODELS, r.message)
+            _MODELS.append(models)
+        return _MODELS[0]
 
 
 def shared_tracker():
     """The dlib detect-then-track FaceTracker, made once per process (loading the 68-point
     model takes seconds: call this off the main thread). Raises the analysis layer's
     MissingDependency (a RuntimeError) when dlib or its model is not installed."""
+    user_models()
     with _TRACKER_LOCK:
         if not _TRACKER:
             from analysis.faces import FaceTracker
 
-            _TRACKER.append(FaceTracker())
+            models = _MODELS[0] if _MODELS else None
+            _TRACKER.append(FaceTracker(getattr(models, "detector", None),
+                                        getattr(models, "landmarker", None)))  # fmt: skip
         tracker = _TRACKER[0]
     tracker.reset()
     return tracker
@@ -69,4 +91,5 @@ def make_analyzer(mirrored: bool = True):
     """An Analyzer on the shared tracker (see :func:`shared_tracker`)."""
     from analysis.pipeline import Analyzer
 
-    return Analyzer(tracker=shared_tracker(), mirrored=mirrored)
+    classifier = user_models().classifier
+    return Analyzer(tracker=shared_tracker(), classifier=classifier, mirrored=mirrored)

@@ -10,7 +10,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="run the benchmarks and print named figures")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
-        "--only", default="", help="comma-separated groups (engine,render,analysis,game)"
+        "--only",
+        default="",
+        help="comma-separated groups (engine,render,analysis,user_models,game)",
     )
     p.set_defaults(handler=run)
 

@@ -14,7 +14,8 @@ import pytest
 from analysis.faces import DlibDetector, DlibLandmarker, FaceTracker, iou
 from analysis.frames import load_image
 from analysis.layouts import SEMANTIC_INDEX, get_layout
-from analysis.onnx_models import OnnxClassifier, OnnxDetector, OnnxLandmarker, load_model
+from analysis.onnx_detector import OnnxDetector
+from analysis.onnx_models import OnnxClassifier, OnnxLandmarker, load_model
 from analysis.pipeline import Gate, analyze_image
 from bench.user_models import MODEL_FILES, doc_sidecar, faces_dir, install, models_dir
 from game.cli import main
@@ -62,9 +63,9 @@ def test_the_classifier_moves_match_towards_joy_on_a_smiling_photo(models, capsy
     joy = next(e for e in with_["ranking"] if e["pose"] == "joy")
     joy0 = next(e for e in without["ranking"] if e["pose"] == "joy")
     b = joy["blend"]
-    assert b["emotion"] == "joy" and b["weight"] == 0.4
+    assert b["emotion"] == "joy" and b["weight"] == 0.5  # DEFAULT_BLEND
     assert b["geometry"] == pytest.approx(joy0["overall"], abs=0.01)
-    assert joy["overall"] == pytest.approx(0.6 * b["geometry"] + 40 * b["probability"], abs=0.02)
+    assert joy["overall"] == pytest.approx(0.5 * b["geometry"] + 50 * b["probability"], abs=0.02)
     assert joy["areas"] == joy0["areas"] and joy["hint"] == joy0["hint"]  # stars stay geometry
     assert with_["models"] == [{"path": str(models["fer"]), "role": "classifier",
                                 "status": "loaded", "message": ""}]  # fmt: skip
