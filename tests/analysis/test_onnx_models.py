@@ -329,3 +329,112 @@ def test_a_mediapipe_style_468_point_model_with_xyz_output(tmp_path):
     pts = semantic_points(lm, "mediapipe468")
     np.testing.assert_allclose(pts[SEMANTIC_INDEX["nose_tip"]], lm[1])
     np.testing.assert_allclose(pts[SEMANTIC_INDEX["chin"]], lm[152])
+
+
+def constant_outputs_model(path, input_shape, outputs):
+    """A model whose outputs are the given constants (+ 0 x mean(input), so the input is used):
+    outputs is a list of (name, array)."""
+    nodes = [
+        helper.make_node("ReduceMean", ["img"], ["m"], axes=[1, 2, 3], keepdims=0),
+        helper.make_node("Mul", ["m", "zero"], ["m0"]),
+    ]
+    inits = [helper.make_tensor("zero", TensorProto.FLOAT, [1], [0.0])]
+    outs = []
+    for name, value in outputs:
+        value = np.asarray(value, np.float32)
+        inits.append(helper.make_tensor(f"{name}_c", TensorProto.FLOAT, value.shape,
+                                        value.reshape(-1).tolist()))  # fmt: skip
+        nodes.append(helper.make_node("Add", [f"{name}_c", "m0"], [name]))
+        outs.append(helper.make_tensor_value_info(name, TensorProto.FLOAT, list(value.shape)))
+    graph = helper.make_graph(
+        nodes, "const", [helper.make_tensor_value_info("img", TensorProto.FLOAT, input_shape)],
+        outs, inits,
+    )  # fmt: skip
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)])
+    model.ir_version = 8
+    onnx.checker.check_model(model)
+    onnx.save(model, str(path))
+    return path
+
+
+DETECTOR_SIDECAR = {
+    "schema": "buildaface.onnx-model/1",
+    "role": "detector",
+    "input": {"layout": "NCHW", "colour": "bgr", "size": [32, 32], "scale": 1,
+              "mean": [104, 117, 123]},
+    "output": {"boxes": "loc", "scores": "conf"},
+    "anchors": {"steps": [16], "min_sizes": [[16]]},
+    "variances": [0.1, 0.2], "threshold": 0.5, "nms_iou": 0.4,
+    "box": {"shift": [0.0, 0.25], "scale": [2.0, 1.0]},
+}  # fmt: skip
+
+
+@pytest.fixture
+def detector_model(tmp_path):
+    # 2x2 priors of 16 px on a 32 px input: centres (8, 8), (24, 8), (8, 24), (24, 24)
+    loc = np.zeros((1, 4, 4))
+    loc[0, 3] = [1.0, 0.0, 0.0, 0.0]  # prior 3 moved right by 0.1 x 16 px = 1.6 px
+    conf = np.tile([[0.9, 0.1]], (1, 4, 1))
+    conf[0, 3] = [0.2, 0.8]
+    conf[0, 1] = [0.4, 0.6]
+    path = constant_outputs_model(tmp_path / "ssd.onnx", [1, 3, 32, 32],
+                                  [("loc", loc), ("conf", conf)])  # fmt: skip
+    sidecar_path(path).write_text(json.dumps(DETECTOR_SIDECAR))
+    return path
+
+
+def test_a_detector_decodes_anchors_letterbox_and_box_convention(detector_model):
+    from analysis.onnx_detector import OnnxDetector
+
+    model = load_model(detector_model)
+    assert isinstance(model, OnnxDetector) and model.wants_colour
+    frame = np.zeros((48, 64, 3), np.uint8)  # letterboxed: scale 0.5, 64 px -> 32 px
+    boxes = model.detect(frame)
+    np.testing.assert_allclose(model.last_scores, [0.8, 0.6])
+    # prior 3: centre (25.6, 24) size 16 in input px -> frame (51.2, 48) size 32; then the
+    # convention: centre y + 0.25 x 32 = 56, width x 2 = 64
+    np.testing.assert_allclose(boxes[0], [51.2 - 32, 56 - 16, 51.2 + 32, 56 + 16], atol=1e-4)
+    np.testing.assert_allclose(boxes[1], [48 - 32, 16 - 16 + 8, 48 + 32, 16 + 16 + 8], atol=1e-4)
+
+
+def test_a_detector_that_fails_falls_back_to_hog_with_one_warning(
+    detector_model, astronaut_bgr, caplog
+):
+    model = load_model(detector_model)
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("[ONNXRuntimeError] : 6 : RUNTIME_EXCEPTION : out of memory")
+
+    model.session.run = broken
+    with caplog.at_level(logging.WARNING):
+        first = model.detect(astronaut_bgr)
+        second = model.detect(astronaut_bgr)
+    assert len(first) == 1 and len(second) == 1  # HOG finds the astronaut
+    assert caplog.text.count("using dlib's HOG detector from now on") == 1
+    assert "out of memory" in model.failed
+
+
+def test_a_detector_with_the_wrong_anchors_is_refused(detector_model):
+    bad = dict(DETECTOR_SIDECAR, anchors={"steps": [8], "min_sizes": [[16]]})
+    sidecar_path(detector_model).write_text(json.dumps(bad))
+    with pytest.raises(ModelError, match="give 16 prior boxes .* but output 'loc' has 4"):
+        load_model(detector_model)
+    bad = dict(DETECTOR_SIDECAR, anchors={"steps": [16]})
+    sidecar_path(detector_model).write_text(json.dumps(bad))
+    with pytest.raises(FileFormatError, match="anchors.min_sizes"):
+        load_model(detector_model)
+
+
+def test_a_guessed_classifier_reads_a_final_softmax_as_probabilities(tmp_path):
+    """Logits through a Softmax node: without a sidecar they are not softmaxed again."""
+    path = mean_linear_model(tmp_path / "fer7.onnx", "x", [1, 1, 48, 48], "probs",
+                             np.zeros(7), np.log([0.7, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]))  # fmt: skip
+    m = onnx.load(str(path))
+    m.graph.node[-1].output[0] = "logits"
+    m.graph.node.append(helper.make_node("Softmax", ["logits"], ["probs"], axis=1))
+    onnx.save(m, str(path))
+    model = load_model(path)
+    assert model.spec.output.kind == "probabilities"
+    assert "ends in a Softmax" in model.spec.note and "FER2013" in model.spec.note
+    probs = model.classify(np.zeros((60, 60, 3), np.uint8), np.array([5.0, 5, 55, 55]))
+    assert probs["anger"] == pytest.approx(0.7, abs=1e-5)
