@@ -159,6 +159,7 @@ class Game:
         data_dir: Path | None = None,
         env: dict[str, str] | None = None,
         command: list[str] | None = None,
+        unset: tuple[str, ...] = (),
     ) -> None:
         self.server = server
         self._tmp = None
@@ -173,6 +174,8 @@ class Game:
             PYTHONUNBUFFERED="1",
         )
         full_env.update(env or {})
+        for key in unset:
+            full_env.pop(key, None)
         cmd = command or [sys.executable, "-m", "game", "play", *args]
         self.started = time.perf_counter()
         self._stderr = open(self.log_path, "wb")  # noqa: SIM115 (closed in stop)

@@ -135,7 +135,12 @@ class App:
         changed = window.prepare()  # SDL settings that must precede SDL's video (game/window.py)
         if changed:
             log.debug("environment set for the window: %s", ", ".join(changed))
-        pygame.init()
+        # video and fonts only: the audio device opens on a thread once the window is up
+        # (pygame.init() would open it first, and a stuck sound server kept the window away)
+        window.check_x_server()  # a clear message in seconds, never a silent hang
+        pygame.display.init()
+        window.check_driver()
+        pygame.font.init()
         self.kiosk = kiosk
         self.fullscreen = fullscreen or kiosk
         self.data_dir = Path(data_dir).absolute() if data_dir else user_data_dir()
@@ -155,12 +160,14 @@ class App:
             self.data_dir / "logs" / f"session-{session}.jsonl", wall_clock, session
         )
         self.sounds = Sounds(self.settings.sound)
+        self.sounds.open_in_background()
         if self.settings.music:
             self.sounds.set_music(True)
         self.scenes: list[Scene] = []
         self.time = 0.0  # game time, advanced only by step(dt)
         self.last_input = 0.0
         self.running = True
+        self.interrupted = False  # stopped by a signal (supervisor, systemd), not by a person
         self.frames = 0
         self._accum = 0.0
         self._corner: dict[str, tuple[float, float, float]] = {}  # pointer -> (x, y, t_down)
@@ -501,6 +508,13 @@ class App:
         cx, cy = min(max(int(x), 60), w - 60), min(max(int(y), 60), h - 60)
         self.screen.blit(ring, (cx - 60, cy - 60))
 
+    def show_splash(self, scene: Scene) -> None:
+        """Put ``scene`` on screen once, before the slower set-up (the database) is done; it is
+        not pushed (nothing is logged) — push it afterwards."""
+        scene.layout(self.size)
+        scene.draw(self.screen)
+        pygame.display.flip()
+
     def run(self, max_frames: int | None = None, on_first_frame: Callable | None = None) -> None:
         """The real loop: 60 fps pacing with pygame's clock."""
         clock = pygame.time.Clock()
@@ -524,7 +538,7 @@ class App:
         runner = self.state.pop("therapist_session", None)  # a therapist's session ends with us
         if runner is not None and not getattr(runner, "ended", True):
             try:
-                runner.end()
+                runner.end("interrupted" if self.interrupted else "abandoned")
             except Exception as exc:  # closing must never fail on the database
                 log.warning("therapist session not ended cleanly: %s", exc)
         self.event_log.record("session_end", frames=self.frames, game_time=round(self.time, 2))

@@ -7,6 +7,10 @@ silently off (the game never depends on sound)."""
 from __future__ import annotations
 
 import logging
+import os
+import subprocess
+import sys
+import threading
 
 import numpy as np
 
@@ -87,6 +91,36 @@ def music_loop(rate: int = RATE, bpm: float = 66.0, bars: int = 4, seed: int = 7
     return out.astype(np.float32)
 
 
+PROBE_TIMEOUT_S = 5.0
+_PROBE = (
+    "import os; os.environ['PYGAME_HIDE_SUPPORT_PROMPT'] = '1'; import pygame; "
+    f"pygame.mixer.init(frequency={RATE}, size=-16, channels=2); pygame.mixer.quit()"
+)
+
+
+def probe_audio(timeout_s: float = PROBE_TIMEOUT_S) -> bool:
+    """Whether the audio device opens within ``timeout_s``, tried in a child process (killed
+    when it hangs). Logs why not."""
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", _PROBE],
+            capture_output=True,
+            timeout=timeout_s,
+            check=False,
+        )
+    except subprocess.TimeoutExpired:
+        log.warning("no sound: the audio device did not open within %.0f s", timeout_s)
+        return False
+    except OSError as exc:
+        log.warning("no sound: could not test the audio device (%s)", exc)
+        return False
+    if done.returncode != 0:
+        last = done.stderr.decode(errors="replace").strip().splitlines()[-1:] or [""]
+        log.info("no sound: the audio device did not open (%s)", last[0])
+        return False
+    return True
+
+
 class Sounds:
     """``play(name)`` plays one of :data:`EFFECTS` when enabled and a mixer is available."""
 
@@ -97,11 +131,33 @@ class Sounds:
         self.volume = volume
         self._sounds: dict = {}
         self._ready: bool | None = None
+        self._opening: threading.Thread | None = None
         self.played: list[str] = []  # names asked for while enabled (tests)
+
+    def open_in_background(self, timeout_s: float = PROBE_TIMEOUT_S) -> None:
+        """Open the audio device without ever holding up the game: a child process tries it
+        first (``pygame.mixer.init`` blocks the whole interpreter while a sound server or
+        device does not answer); only when that worked within ``timeout_s`` does the game open
+        it, on a thread. Until then, and for good when it fails, the game plays silently."""
+        if self._ready is not None or self._opening is not None:
+            return
+
+        def run() -> None:
+            if os.environ.get("SDL_AUDIODRIVER") != "dummy" and not probe_audio(timeout_s):
+                self._ready = False
+                return
+            if self._init() and self.music:
+                self.set_music(True)
+
+        self._opening = threading.Thread(target=run, name="audio-open", daemon=True)
+        self._opening.start()
 
     def _init(self) -> bool:
         if self._ready is not None:
             return self._ready
+        opening = self._opening
+        if opening is not None and opening is not threading.current_thread():
+            return False  # still opening in the background: silent for now, never blocking
         try:
             import pygame
 

@@ -65,8 +65,70 @@ def private_runtime_dir() -> Path:
     return path
 
 
+X_ANSWER_TIMEOUT_S = 5.0
+
+
+def x_server_answers(display: str, timeout_s: float = X_ANSWER_TIMEOUT_S) -> str | None:
+    """None when the X server named by ``display`` answers a connection set-up within
+    ``timeout_s``, else why not. Checked before SDL connects: SDL (Xlib) waits for ever on
+    a server that accepts and never answers, holding the whole interpreter."""
+    import socket
+    import struct
+
+    host, _, rest = display.rpartition(":")
+    number = rest.split(".")[0]
+    if not number.isdigit():
+        return None  # not a form we know: let SDL try
+    addresses = []
+    if host in ("", "unix") and hasattr(socket, "AF_UNIX"):
+        path = f"/tmp/.X11-unix/X{number}"
+        addresses = [(socket.AF_UNIX, "\0" + path), (socket.AF_UNIX, path)]
+    else:
+        addresses = [(socket.AF_INET, (host, 6000 + int(number)))]
+    setup = struct.pack("<cxHHHHxx", b"l", 11, 0, 0, 0)
+    reason = f"nothing listens on DISPLAY={display}"
+    for family, address in addresses:
+        try:
+            with socket.socket(family, socket.SOCK_STREAM) as sock:
+                sock.settimeout(timeout_s)
+                sock.connect(address)
+                sock.sendall(setup)
+                if sock.recv(8):
+                    return None
+                reason = f"the X server on DISPLAY={display} closed the connection"
+        except TimeoutError:
+            return f"the X server on DISPLAY={display} did not answer within {timeout_s:.0f} s"
+        except OSError as exc:
+            reason = f"no X server on DISPLAY={display} ({exc.strerror or exc})"
+    return reason
+
+
+def check_x_server(environ: dict | None = None) -> None:
+    """Raise :class:`WindowUnavailable` when SDL would go to an X server that is not there or
+    does not answer (SDL_VIDEODRIVER unset or x11, DISPLAY set, no Wayland)."""
+    env = os.environ if environ is None else environ
+    driver = env.get("SDL_VIDEODRIVER", "")
+    if driver not in ("", "x11") or not env.get("DISPLAY"):
+        return
+    if env.get("WAYLAND_DISPLAY") and driver != "x11":
+        return
+    why = x_server_answers(env["DISPLAY"])
+    if why is not None:
+        raise WindowUnavailable(f"could not open the game's window: {why}")
+
+
 class WindowUnavailable(RuntimeError):
     """No window could be opened (no display, no video driver): the message says what to do."""
+
+
+def check_driver(environ: dict | None = None) -> None:
+    """After ``pygame.display.init()``: SDL falls back to its invisible ``offscreen`` driver
+    when no display works; unless that was asked for (tests, screenshots), it is an error —
+    a game running where nobody can see it."""
+    env = os.environ if environ is None else environ
+    driver = pygame.display.get_driver()
+    if driver in ("offscreen", "dummy") and env.get("SDL_VIDEODRIVER") != driver:
+        raise WindowUnavailable(no_window_reason(f"SDL found no display, only {driver!r}", env))
 
 
 def open_window(size: tuple[int, int], fullscreen: bool, kiosk: bool) -> pygame.Surface:

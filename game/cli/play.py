@@ -7,11 +7,18 @@ the first interactive frame, then exit; used by the benchmark)."""
 from __future__ import annotations
 
 import argparse
+import faulthandler
+import logging
 import os
+import signal
+import sys
+import threading
 import time
+import traceback
 
 PROCESS_START = time.perf_counter()
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+log = logging.getLogger(__name__)
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -82,20 +89,88 @@ def run(args: argparse.Namespace) -> int:
             print(path)
         return 0
     from game.app import App
+    from game.window import WindowUnavailable
+
+    started = start_watchdog(float(os.environ.get(START_TIMEOUT_ENV, START_TIMEOUT_S)))
+    try:
+        app = App(args.size, fullscreen=args.fullscreen, kiosk=args.kiosk)
+    except WindowUnavailable as exc:
+        started.set()
+        print(f"buildaface play: {exc}", file=sys.stderr)
+        return 2
     from game.scenes.start import StartScene
 
-    app = App(args.size, fullscreen=args.fullscreen, kiosk=args.kiosk)
+    start = StartScene(app)
+    app.show_splash(start)  # something on screen at once; the database opens next
     connect_therapist_area(app)
-    app.push(StartScene(app))
-    if args.startup_probe:
+    app.push(start)
+    stop_on_signals(app)
 
-        def ready():
+    def ready():
+        started.set()
+        if args.startup_probe:
             print(f"first_frame_s {time.perf_counter() - PROCESS_START:.3f}", flush=True)
 
-        app.run(max_frames=1, on_first_frame=ready)
-        return 0
-    app.run()
+    app.run(max_frames=1 if args.startup_probe else None, on_first_frame=ready)
     return 0
+
+
+# --- start-up watchdog and signals --------------------------------------------------------------
+START_TIMEOUT_S = 30.0
+START_TIMEOUT_ENV = "BUILDAFACE_START_TIMEOUT"
+EXIT_STUCK = 3
+
+
+def start_watchdog(seconds: float) -> _Started:
+    """Exit (status 3) with a message saying where it hangs when the first frame has not been
+    shown ``seconds`` after start: a window that never appears is never silent (the kiosk
+    supervisor starts the game again). Set the returned event once the first frame is up."""
+    done = threading.Event()
+
+    def watch() -> None:
+        if done.wait(seconds):
+            return
+        frame = sys._current_frames().get(threading.main_thread().ident)
+        where = " ".join(traceback.format_stack(frame)[-1].split()) if frame is not None else "?"
+        log.error("no first frame %.0f s after start; the main thread is at %s", seconds, where)
+        print(
+            f"buildaface play: the game window did not come up within {seconds:.0f} s "
+            f"(stuck at: {where}); check DISPLAY, the X server and the audio device",
+            file=sys.stderr,
+            flush=True,
+        )
+        os._exit(EXIT_STUCK)
+
+    threading.Thread(target=watch, name="start-watchdog", daemon=True).start()
+    # the last resort, for a C call that holds the interpreter (an X server that accepts the
+    # connection and never answers): faulthandler's own thread dumps the stack and exits
+    faulthandler.dump_traceback_later(seconds + 5.0, exit=True)
+    return _Started(done)
+
+
+class _Started:
+    """The watchdog's "first frame shown" switch."""
+
+    def __init__(self, done: threading.Event) -> None:
+        self._done = done
+
+    def set(self) -> None:
+        if not self._done.is_set():
+            self._done.set()
+            faulthandler.cancel_dump_traceback_later()
+
+
+def stop_on_signals(app) -> None:
+    """SIGTERM/SIGHUP (a supervisor, systemd, a closing terminal) end the game like a normal
+    exit: the loop stops, a therapist session in progress is ended and saved."""
+
+    def stop(signum, _frame) -> None:
+        log.warning("stopping on signal %d", signum)
+        app.interrupted = True
+        app.running = False
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, stop)
 
 
 # --- the screenshot tour ------------------------------------------------------------------------

@@ -179,9 +179,11 @@ class SessionRunner:
         """Why writes are waiting in memory ("" when everything is stored)."""
         return self.writer.unavailable
 
-    def end(self) -> Session:
+    def end(self, attempt_status: str = "abandoned") -> Session:
+        """End the session; an attempt in progress ends as ``attempt_status`` ("interrupted"
+        when the game itself was stopped, e.g. a kiosk restarted), its scores kept."""
         if self.attempt is not None:
-            self.end_attempt(status="abandoned")
+            self.end_attempt(status=attempt_status)
         if self.event_log is not None:
             self.event_log.record("session_end", child=self.child.id)
             self.event_log.flush()

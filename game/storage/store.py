@@ -513,8 +513,8 @@ class Storage:
 
         ``counts`` (curves_created / curves_modified / curves_deleted / clicks) default to the
         number of matching events logged for this attempt."""
-        if status not in ("done", "abandoned"):
-            raise ValueError("an attempt finishes as 'done' or 'abandoned'")
+        if status not in ("done", "abandoned", "interrupted"):  # interrupted: the game was stopped
+            raise ValueError("an attempt finishes as 'done', 'abandoned' or 'interrupted'")
         b = self.backend
         attempt = self.attempt(attempt_id)
         ended = _now(now)
