@@ -216,6 +216,22 @@ class VideoSource(_Base):
 CaptureFactory = Callable[[int], object]
 
 
+_cv_log_lock = threading.Lock()
+
+
+def open_camera(device: int):
+    """``cv2.VideoCapture(device)`` with OpenCV's own logging silenced while it tries: with no
+    camera OpenCV prints "can't open camera by index" to stderr on every retry (once a
+    second); the source says it once in our log instead (its state change)."""
+    with _cv_log_lock:
+        prev = cv2.utils.logging.getLogLevel()
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+        try:
+            return cv2.VideoCapture(device)
+        finally:
+            cv2.utils.logging.setLogLevel(prev)
+
+
 class WebcamSource(_Base):
     """A camera read on its own thread; only the newest frame is kept.
 
@@ -240,7 +256,7 @@ class WebcamSource(_Base):
     ):
         self.device = device
         self.width, self.height, self.fps = width, height, fps
-        self._factory = capture_factory or (lambda i: cv2.VideoCapture(i))
+        self._factory = capture_factory or open_camera
         self.retry_s = retry_s
         self.busy_s = busy_s
         self.lost_s = lost_s
@@ -335,7 +351,7 @@ class WebcamSource(_Base):
 
     def _set_state(self, state: SourceState) -> None:
         if state is not self.state and self.state is not SourceState.CLOSED:
-            log.info("camera %s: %s", self.device, state.value)
+            log.info("camera %s: %s", self.device, state.value)  # once per change, not per retry
             self.state = state
 
     # --- the caller's side ----------------------------------------------------------------
