@@ -111,3 +111,27 @@ def hint_text(hint) -> str:
 
     text = HINT_TEXTS.get((hint.feature, hint.direction, hint.amount < SMALL_CHANGE, hint.side))
     return _(text) if text is not None else hint.text
+
+
+# game.camera.hints' way back towards neutral, said as "relax": (feature, direction, gentle)
+RELAX_TEXTS = {
+    ("lip_corner_lift", -1, False): N_("Relax your smile"),
+    ("lip_corner_lift", -1, True): N_("Relax your smile a little"),
+    ("lip_corner_lift", 1, False): N_("Let the corners of your mouth relax"),
+    ("lip_corner_lift", 1, True): N_("Let the corners of your mouth relax a little"),
+    ("eye_open", -1, False): N_("Relax your eyes"),
+    ("eye_open", -1, True): N_("Relax your eyes a little"),
+    ("mouth_width", -1, False): N_("Relax your lips"),
+    ("mouth_width", -1, True): N_("Relax your lips a little"),
+}
+
+
+def choice_text(hint) -> str:
+    """A :class:`game.camera.hints.Hint` in the child's language ("" for None)."""
+    if hint is None:
+        return ""
+    if hint.relax:
+        text = RELAX_TEXTS.get((hint.feature, hint.direction, hint.gentle))
+    else:
+        text = HINT_TEXTS.get((hint.feature, hint.direction, hint.gentle, hint.side))
+    return _(text) if text is not None else ""

@@ -25,10 +25,11 @@ import pygame
 from game.avatar_view import AvatarView
 from game.camera.attempts import PRESET_EMOTION, AttemptLog, match_threshold
 from game.camera.calibration import CalibrationStep
+from game.camera.hints import choose_hint
 from game.camera.match import HoldMatch, avatar_features, preset_poses
 from game.camera.source import make_analyzer, open_camera, source_ok
 from game.camera.targets import default_targets
-from game.camera.texts import camera_message, face_message, hint_text
+from game.camera.texts import camera_message, choice_text, face_message
 from game.camera.worker import AnalysisWorker
 from game.i18n import _
 from game.input import Pointer
@@ -86,6 +87,8 @@ class MirrorScene(UIScene):
         self.stars: list[list[float]] = []  # [x, y, speed, phase, size]
         self.attempt: AttemptLog | None = None
         self.score = None
+        self.hint = None  # game.camera.hints.Hint: the one change that matters most now
+        self.target = None  # analysis Target of the pose on screen
         self.result = None
         self._seen = 0
         self._preview: pygame.Surface | None = None
@@ -270,8 +273,10 @@ class MirrorScene(UIScene):
             from engine.solve import solve
 
             self._joints = solve(self.character.rig, fit_pose(self.character.rig, pose))
+        self.target = None
         if self.features is not None and self._joints is not None:
             target = self.features.target_joints(self._joints, name)
+            self.target = target
             self.worker.control(lambda a: a.set_target(target))
         self._end_attempt("abandoned")
         self.attempt = None
@@ -396,10 +401,21 @@ class MirrorScene(UIScene):
             return  # this frame was the calm face, not a try at the target
         if result.gate.value != "ok" or result.score is None:
             self.score = None
+            self.hint = None
             return
         self.score = result.score
+        self.hint = self._choose_hint(result.score)
         if self.attempt is not None:
             self.attempt.score(self.app.time, result.score)
+
+    def _choose_hint(self, score):
+        """The hint for ``score`` against the target on screen (game.camera.hints)."""
+        from analysis.features import FEATURES, MIRROR
+
+        if self.target is None:
+            return None
+        target = np.asarray(self.target.relative)[list(MIRROR)]  # the child's own sides
+        return choose_hint(score.differences, dict(zip(FEATURES, target, strict=True)), mirror=True)
 
     def _hold(self, dt: float) -> None:
         face_ok = self.result is not None and self.result.gate.value == "ok"
@@ -448,7 +464,7 @@ class MirrorScene(UIScene):
             return _("Copy the face!")
         if self.score.overall >= self.threshold:
             return _("Great! Hold it...")
-        text = hint_text(self.score.hint)
+        text = choice_text(self.hint)
         return text or _("Copy the face!")
 
     # --- drawing --------------------------------------------------------------------------

@@ -60,10 +60,11 @@ def test_a_different_face_does_not_match_and_gets_a_hint(mapp):
     steps(mapp, 2.5)
     assert scene.score is not None and scene.score.overall < 40
     assert not events(mapp, "attempt_success")
-    hint = scene.score.hint
-    assert hint is not None and scene.status_text() == hint.text
-    # the astronaut's big smile is what differs most from the surprised avatar
-    assert hint.feature == "lip_corner_lift" and hint.direction == -1
+    hint = scene.hint
+    # this demo face's surprise moves only the brows: the hint is about the brows, not about
+    # the astronaut's smile, which differs more but is not what the target is about
+    assert (hint.feature, hint.direction, hint.area) == ("brow_raise", 1, "brows")
+    assert scene.status_text() == "Raise your eyebrows"
     # the abandoned joy attempt and the running surprise attempt are both in the log
     starts = [e["target"] for e in events(mapp, "attempt_start")]
     assert starts == ["joy", "surprise"]
@@ -338,6 +339,66 @@ def test_screenshots(mapp, tmp_path):
     if dest:
         for p in out.iterdir():
             shutil.copy(p, dest)
+
+
+def _hint_case(target, face):
+    from analysis.features import FEATURES
+
+    t = {f: float(target.get(f, 0.0)) for f in FEATURES}
+    fc = {f: float(face.get(f, 0.0)) for f in FEATURES}
+    return {f: t[f] - fc[f] for f in FEATURES}, t, fc
+
+
+def test_hints_follow_the_target_not_the_largest_difference():
+    from game.camera.hints import choose_hint
+    from game.camera.texts import choice_text
+
+    smile = {"lip_corner_lift_R": 1.3, "lip_corner_lift_L": 1.3, "mouth_width": 0.8}
+    surprise = {"brow_raise_R": 1.0, "brow_raise_L": 1.0, "eye_open_R": 0.7, "eye_open_L": 0.8,
+                "mouth_open": 1.2, "jaw_drop": 0.9, "mouth_roundness": 1.0,
+                "lip_corner_lift_R": -0.4, "lip_corner_lift_L": -0.4}  # fmt: skip
+    diff, t, f = _hint_case(surprise, smile)
+    hint = choose_hint(diff, t, face=f)
+    # the mouth moves most in this surprise: open it; never "turn the corners down" for an
+    # open-mouth target (the corners follow the jaw)
+    assert hint.area == "mouth" and choice_text(hint) == "Open your mouth"
+    with_mouth = dict(smile, mouth_open=1.2, jaw_drop=0.9, mouth_roundness=1.0)
+    diff, t, f = _hint_case(surprise, with_mouth)  # mouth open, still smiling
+    hint = choose_hint(diff, t, face=f)
+    assert choice_text(hint) == "Relax your smile"  # back to neutral, said as "relax"
+    # a sad target (closed mouth, corners down) may ask for the corners down
+    sad = {"lip_corner_lift_R": -0.8, "lip_corner_lift_L": -0.8, "brow_tilt": 0.3}
+    diff, t, f = _hint_case(sad, {})
+    assert choice_text(choose_hint(diff, t, face=f)) == "Turn the corners of your mouth down"
+    # nothing to change: no hint
+    diff, t, f = _hint_case(sad, sad)
+    assert choose_hint(diff, t, face=f) is None
+
+
+def test_mirror_never_asks_to_close_the_eyes():
+    from analysis.features import FEATURES
+    from game.camera.hints import choose_hint
+    from game.camera.texts import choice_text
+
+    rng = np.random.default_rng(11)
+    said = set()
+    for _ in range(3000):
+        t = dict(zip(FEATURES, rng.uniform(-1.5, 1.5, len(FEATURES)), strict=True))
+        f = dict(zip(FEATURES, rng.uniform(-1.5, 1.5, len(FEATURES)), strict=True))
+        diff = {k: t[k] - f[k] for k in FEATURES}
+        hint = choose_hint(diff, t, face=f, mirror=True)
+        text = choice_text(hint)
+        assert hint is None or text, hint  # every hint has a sentence
+        assert "eye" not in text or "Close" not in text, (hint, text)
+        assert not (hint and hint.feature == "eye_open" and hint.direction < 0 and not hint.relax)
+        said.add(text)
+        photo = choose_hint(diff, t, face=f, mirror=False)  # Mimic's photo may squint
+        assert photo is None or choice_text(photo)
+    assert len(said) > 25  # many different hints were given, none of them "close your eyes"
+    squint = {"eye_open_R": -1.2, "eye_open_L": -1.2}
+    diff, t, f = _hint_case(squint, {})
+    assert choose_hint(diff, t, face=f, mirror=True) is None  # said nothing rather than that
+    assert choice_text(choose_hint(diff, t, face=f, mirror=False)) == "Close your eyes"
 
 
 def test_every_hint_has_a_translatable_sentence():
