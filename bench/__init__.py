@@ -16,7 +16,7 @@ import time
 
 log = logging.getLogger(__name__)
 
-GROUPS = ("engine", "render", "analysis", "user_models", "game")
+GROUPS = ("engine", "render", "analysis", "user_models", "game", "become")
 QUICK_ENV = "BUILDAFACE_BENCH_QUICK"
 
 

@@ -45,6 +45,24 @@ from game.widgets.icons import icon
 log = logging.getLogger(__name__)
 
 
+class BecomeView(AvatarView):
+    """The avatar framed close (the head fills a smaller render: it is re-rendered for every
+    camera frame, and llvmpipe's cost grows with the pixels)."""
+
+    zoom = 0.62
+
+    @property
+    def camera(self):
+        from engine import camera as cam
+
+        target, distance = cam.framing(self.character.mesh.bounds)
+        w, h = self.size
+        return cam.orbit(target, distance * self.zoom * max(1.0, h / w), self.yaw, self.pitch, w, h)
+
+
+RENDER_FRACTION = 0.78  # the avatar's render square, as a share of its panel's shorter side
+
+
 def make_performance(character, presets):
     """The character's face → pose mapping, or None (a character without the standard layout
     or presets cannot follow a face)."""
@@ -71,7 +89,7 @@ class BecomeScene(UIScene):
         self.character = self.chars.get(cid) if cid else None
         self.performance = make_performance(self.character, preset_poses(app))
         self.performer = Performer(self.performance) if self.performance else None
-        self.view = AvatarView(app, self.character, (512, 512)) if self.performer else None
+        self.view = BecomeView(app, self.character, (512, 512)) if self.performer else None
         self.worker = AnalysisWorker(
             source if source is not None else open_camera(app),
             analyzer_factory or (lambda: make_analyzer(mirrored=True)),
@@ -89,8 +107,6 @@ class BecomeScene(UIScene):
         self._preview: pygame.Surface | None = None
         self._preview_seq = -1
         self._static: pygame.Surface | None = None
-        self._avatar_img = None
-        self._avatar_flat = None
         self._closed = False
         self.shown_seq = 0  # the analysed frame whose pose is on screen (bench: latency)
         self.shown_t: float | None = None  # that frame's capture stamp
@@ -112,8 +128,14 @@ class BecomeScene(UIScene):
         )
         side = min(h - top - m, int(w * 0.5))
         self.avatar_rect = pygame.Rect((w - side) // 2, top, side, h - top - m)
+        rs = int(min(self.avatar_rect.size) * RENDER_FRACTION)
+        self.render_rect = pygame.Rect(0, 0, rs, rs)
+        self.render_rect.center = (
+            self.avatar_rect.centerx,
+            self.avatar_rect.y + self.avatar_rect.w // 2,
+        )
         if self.view is not None:
-            self.view.resize(self.avatar_rect.size)
+            self.view.resize(self.render_rect.size)
         col_l = pygame.Rect(m, top, self.avatar_rect.x - 2 * m, h - top - m)
         col_r = pygame.Rect(self.avatar_rect.right + m, top, w - self.avatar_rect.right - 2 * m,
                             h - top - m)  # fmt: skip
@@ -314,7 +336,6 @@ class BecomeScene(UIScene):
             theme.rounded(layer, self.card_rect, theme.PANEL, 22, border=2, shadow=True)
             theme.rounded(layer, self.preview_rect.inflate(8, 8), theme.PANEL_EDGE, 18)
             self._static = layer
-            self._avatar_img = None
         return self._static
 
     def draw(self, surface) -> None:
@@ -322,12 +343,7 @@ class BecomeScene(UIScene):
         surface.blit(static, (0, 0))
         ar = self.avatar_rect
         if self.view is not None:
-            img = self.view.surface(self.performer.joints)
-            if img is not self._avatar_img:
-                flat = static.subsurface(ar).copy()
-                flat.blit(img, (0, 0))
-                self._avatar_img, self._avatar_flat = img, flat
-            surface.blit(self._avatar_flat, ar)
+            surface.blit(self.view.surface(self.performer.joints), self.render_rect)
             self.shown_seq, self.shown_t = self.pose_seq, self.pose_t
         else:
             draw_card(surface, ar.inflate(-60, -220), self.status_text(), "face", self.s)
@@ -369,13 +385,14 @@ class BecomeScene(UIScene):
 
     def _draw_countdown(self, surface) -> None:
         ar = self.avatar_rect
-        r = self.px(86)
+        r = self.px(64)
         disc = pygame.Surface((2 * r, 2 * r), pygame.SRCALPHA)
         pygame.draw.circle(disc, (*theme.PANEL, 225), (r, r), r)
         pygame.draw.arc(disc, (*REC_RED, 255), disc.get_rect().inflate(-8, -8), math.pi / 2,
                         math.pi / 2 + 2 * math.pi * (1 - self.countdown.fraction), 8)  # fmt: skip
-        surface.blit(disc, disc.get_rect(center=ar.center))
-        theme.text(surface, str(self.countdown.number), ar.center, self.px(110), REC_RED)
+        centre = (ar.centerx, ar.bottom - r - self.px(16))  # under the chin, the face stays seen
+        surface.blit(disc, disc.get_rect(center=centre))
+        theme.text(surface, str(self.countdown.number), centre, self.px(84), REC_RED)
 
     def _draw_record_ring(self, surface) -> None:
         rect = self.record_button.rect.inflate(self.px(18), self.px(18))
