@@ -68,6 +68,9 @@ LABEL_PRESET = {
     "sadness": "sadness",
     "surprise": "surprise",
 }
+# every gain times this: the cartoon moves a little more than the measured correspondence (1.5
+# was the best of 1, 1.5 and 2 on the cross-validated validity check, docs/become.md)
+EXAGGERATION = 1.5
 LIMIT_MARGIN = 1.25  # a joint may go this far beyond the span its presets reach
 
 # joint -> ((semantic point, weight), ...), axes (x, y) it follows. Sides in semantic names are
@@ -274,7 +277,7 @@ class Performance:
         rig: Rig,
         presets: Mapping[str, Pose],
         human: HumanModel | None = None,
-        gain_scale: float = 1.0,
+        gain_scale: float = EXAGGERATION,
     ) -> None:
         self.rig = rig
         self.human = human if human is not None else load_human_model()
@@ -307,23 +310,26 @@ class Performance:
     def _fit_gains(self, order, moves) -> np.ndarray:
         """(J, 2) gains, one per region group and axis: the ratio of how far the avatar's presets
         move that group (RMS over the emotions and the group's joints) to how far real faces of
-        the same emotions move it (RMS of the emotions' mean displacements). A child's fullest
-        expression then moves the avatar about as far as its presets do. (A least-squares fit of
-        the preset moves was tried: labels whose presets disagree in direction with real faces,
-        such as the one-sided disgust sneer, cancel the gains to near zero.)"""
+        the same emotions move it (RMS over the photos of those emotions, from each emotion's
+        mean square displacement). A typical real expression then moves the avatar about as far
+        as a preset does, and a landmark that mostly jitters between photos (the eye opening)
+        gets no larger gain than its real spread earns. (Tried and measured in docs/become.md:
+        a least-squares fit of the preset moves, whose gains labels that disagree in direction
+        with real faces cancel to near zero, and the RMS of the class means alone, which
+        amplifies the lids' jitter ×22.)"""
         num: dict[tuple[str, int], float] = {}
         den: dict[tuple[str, int], float] = {}
-        for e, mean in self.human.mean.items():
+        for e in self.human.mean:
             preset = LABEL_PRESET.get(e)
             if preset not in moves or preset == "neutral":
                 continue
-            target, m = moves[preset], mean[order]
+            target, sq = moves[preset], self.human.square[e][order]
             for j in range(len(self.joints)):
                 g = group_of(self.rig.region_of_joint(j))
                 for axis in (0, 1):
                     key = (g, axis)
                     num[key] = num.get(key, 0.0) + float(target[j, axis] ** 2)
-                    den[key] = den.get(key, 0.0) + float(m[j, axis] ** 2)
+                    den[key] = den.get(key, 0.0) + float(sq[j, axis])
         gains = np.zeros((len(self.joints), 2))
         for j in range(len(self.joints)):
             g = group_of(self.rig.region_of_joint(j))

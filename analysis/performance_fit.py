@@ -242,7 +242,7 @@ def check(
     classes: Sequence[str] = CLASSES,
     k: int = FOLDS,
     keep=None,
-    gain_scale: float = 1.0,
+    gain_scale: float | None = None,
 ) -> list[Check]:
     """Person-disjoint k-fold check on every character, uncalibrated and calibrated.
 
@@ -261,7 +261,11 @@ def check(
         for f in range(k):
             train = np.flatnonzero((folds != f) & photos.found)
             human = fit(photos, tuple(j.name for j in ch.rig.joints), train)
-            perf = Performance(ch.rig, presets, human, gain_scale)
+            perf = (
+                Performance(ch.rig, presets, human)
+                if gain_scale is None
+                else Performance(ch.rig, presets, human, gain_scale)
+            )
             for i in np.flatnonzero((folds == f) & in_class):
                 for calibrated in (False, True):
                     if calibrated and i not in cal:

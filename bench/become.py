@@ -1,92 +1,18 @@
-"""Become the character (docs/become.md): speed in the real scene, and what the poses mean.
+"""Become the character (docs/become.md): what the poses mean. Its speed in the real scene is
+measured by bench/game_become.py (``game.become_*``, in the game group).
 
-Speed, in the real Become scene (an App at 1280×720, the shipped boy, the GL renderer, the
-analysis on its own thread as in play), fed by a file-backed source: scikit-image's astronaut
-moving over 640×480 frames (bench.analysis.recorded_sequence), delivered at up to 60 frames a
-second (a 60 Hz webcam; at 30 Hz the figure could never exceed 30). The game loop runs as
-``App.run`` does (60 Hz pacing, a flip per frame):
-
-- ``game.become_fps``: camera frames whose pose reached the screen, per second;
-- ``game.become_latency_ms_p95`` (and ``_median``): from the frame's capture (the worker's
-  monotonic stamp as it reads the frame) to the flip of the first screen showing its pose;
-- ``game.become_source_fps``: frames analysed per second; ``game.become_renders_per_s``: avatar
-  re-renders per second (the avatar is re-rendered for every new pose).
-
-Meaning (needs ../shared/data/faces; skipped with ``become.validity`` = "skipped: ..."
-otherwise): the person-disjoint 5-fold check of analysis.performance_fit on every shipped
-character: ``become.top1_prior`` / ``become.top1_calibrated`` (share of photos whose pose's
-nearest preset is the label), ``become.balanced_*`` (the mean of the per-class figures) and
-``become.top1_<tag>.<class>``."""
+Meaning (needs ../shared/data/faces; ``become.validity`` = "skipped: ..." without it): the
+person-disjoint 5-fold check of analysis.performance_fit on every shipped character:
+``become.top1_prior`` / ``become.top1_calibrated`` (share of photos whose pose's nearest preset
+is the label), ``become.balanced_*`` (the mean of the per-class figures; chance 1/6) and
+``become.top1_<tag>.<class>``. ``python -m bench.become --sheet docs/become_contact_sheet.png``
+draws the contact sheet."""
 
 from __future__ import annotations
 
-import os
-import tempfile
-import time
 from pathlib import Path
 
-os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
-os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
-os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-
 FACES = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "faces"
-
-
-def speed(seconds: float = 10.0, warmup: float = 2.0, source_fps: float = 60.0) -> dict:
-    import numpy as np
-    import pygame
-
-    from analysis.frames import ArraySource
-    from bench.analysis import recorded_sequence
-    from game.app import App
-    from game.eventlog import MemoryEventLog
-    from game.scenes.become import BecomeScene
-
-    frames = recorded_sequence(300)
-    with tempfile.TemporaryDirectory() as data:
-        app = App((1280, 720), data_dir=Path(data), event_log=MemoryEventLog())
-        try:
-            app.state["character"] = "boy"
-            scene = app.push(BecomeScene(app, calibrate=False, max_fps=source_fps,
-                                         source=ArraySource(frames, loop=True)))  # fmt: skip
-            clock = pygame.time.Clock()
-            latencies, shown, last_seq = [], 0, 0
-            renders0 = seq0 = None
-            start = time.perf_counter()
-            last = start
-            measuring = False
-            while True:
-                now = time.perf_counter()
-                if not measuring and now - start >= warmup:
-                    measuring, t0 = True, now
-                    renders0, seq0 = scene.view.renders, scene.worker.seq
-                if measuring and now - t0 >= seconds:
-                    break
-                dt, last = now - last, now
-                app.step(min(dt, 0.25), pygame.event.get())
-                pygame.display.flip()
-                flipped = time.monotonic()
-                if scene.shown_seq != last_seq and scene.shown_t is not None:
-                    last_seq = scene.shown_seq
-                    if measuring:
-                        shown += 1
-                        latencies.append((flipped - scene.shown_t) * 1000.0)
-                clock.tick(60)
-            elapsed = time.perf_counter() - t0
-            renders = scene.view.renders - renders0
-            analysed = scene.worker.seq - seq0
-            backend = scene.view.backend
-        finally:
-            app.close()
-    lat = np.array(latencies) if latencies else np.array([np.nan])
-    return {
-        "game.become_fps": round(shown / elapsed, 1),
-        "game.become_latency_ms_p95": round(float(np.percentile(lat, 95)), 1),
-        "game.become_latency_ms_median": round(float(np.median(lat)), 1),
-        "game.become_source_fps": round(analysed / elapsed, 1),
-        "game.become_renders_per_s": round(renders / elapsed, 1),
-        "game.become_render_backend": backend,
-    }
 
 
 def validity() -> dict:
@@ -107,14 +33,89 @@ def validity() -> dict:
     return out
 
 
+def contact_sheet(path, per_class: int = 4, character: str = "boy", tile: int = 150) -> Path:
+    """Photos beside the poses the mapping made of them (held-out folds, prior neutral): per
+    class ``per_class`` photos of different people, each as photo | avatar, labelled with the
+    nearest preset (green when it is the photo's label)."""
+    import cv2
+    import numpy as np
+    from PIL import Image, ImageDraw, ImageFont
+
+    from analysis.performance import LABEL_PRESET
+    from analysis.performance_fit import CLASSES, _load_content, check, load_photos
+    from engine.render import Renderer, create_offscreen_context
+    from engine.solve import solve
+
+    photos = load_photos(FACES)
+    chars, presets = _load_content()
+    ch = chars[character]
+    chosen: dict[int, tuple] = {}
+    wanted = set()
+    for label in CLASSES:
+        people = set()
+        for i in np.flatnonzero((photos.labels == label) & photos.found):
+            if photos.persons[i] in people:
+                continue
+            people.add(photos.persons[i])
+            wanted.add(int(i))
+            if len(people) == per_class:
+                break
+
+    def keep(_cid, i, pose, answer):
+        if i in wanted:
+            chosen[i] = (pose, answer)
+
+    check(photos, {character: ch}, presets, keep=keep)
+    renderer = Renderer(create_offscreen_context(), ch, size=(tile, tile))
+    cols, rows = 2 * per_class, len(CLASSES)
+    left, top, cap = 130, 10, 24
+    img = Image.new("RGB", (left + cols * tile, top + rows * (tile + cap)), (250, 249, 245))
+    draw = ImageDraw.Draw(img)
+    try:
+        font = ImageFont.load_default(size=18)
+    except TypeError:  # pillow < 10.1
+        font = ImageFont.load_default()
+    for r, label in enumerate(CLASSES):
+        y = top + r * (tile + cap)
+        draw.text((left - 10, y + tile / 2), label, fill=(60, 50, 70), font=font, anchor="rm")
+        rows_i = [i for i in sorted(chosen) if photos.labels[i] == label][:per_class]
+        for c, i in enumerate(rows_i):
+            pose, answer = chosen[i]
+            x = left + 2 * c * tile
+            photo = cv2.imread(str(FACES / "images" / str(photos.files[i])))
+            photo = cv2.resize(photo, (tile - 6, tile - 6), interpolation=cv2.INTER_AREA)
+            img.paste(Image.fromarray(photo[..., ::-1]), (x + 3, y + 3))
+            face = renderer.thumbnail(solve(ch.rig, pose), (2 * tile, 2 * tile))
+            ys, xs = np.nonzero(face[..., 3] > 8)  # the head, cropped with a small margin
+            pad = 8
+            box = (max(xs.min() - pad, 0), max(ys.min() - pad, 0), xs.max() + pad, ys.max() + pad)
+            side = max(box[2] - box[0], box[3] - box[1])
+            cx, cy = (box[0] + box[2]) // 2, (box[1] + box[3]) // 2
+            head = Image.fromarray(face, "RGBA").crop(
+                (cx - side // 2, cy - side // 2, cx + side // 2, cy + side // 2)
+            )
+            cell = Image.new("RGBA", head.size, (214, 231, 238, 255))
+            cell.alpha_composite(head)
+            img.paste(cell.convert("RGB").resize((tile, tile), Image.LANCZOS), (x + tile, y))
+            ok = LABEL_PRESET[label] == answer
+            colour = (40, 140, 70) if ok else (190, 70, 60)
+            draw.text((x + tile, y + tile + cap / 2), f"{answer} {'(right)' if ok else ''}".strip(),
+                      fill=colour, font=font, anchor="mm")  # fmt: skip
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    img.save(path)
+    return path
+
+
 def run() -> dict:
-    figures = speed()
-    figures.update(validity())
-    return figures
+    return validity()
 
 
 if __name__ == "__main__":  # pragma: no cover
     import json
     import sys
 
-    sys.stdout.write(json.dumps(run(), indent=2) + "\n")
+    if len(sys.argv) == 3 and sys.argv[1] == "--sheet":
+        sys.stdout.write(f"wrote {contact_sheet(sys.argv[2])}\n")
+    else:
+        sys.stdout.write(json.dumps(run(), indent=2) + "\n")
