@@ -93,15 +93,16 @@ def _cache_path(root: Path, rows: Sequence[dict]) -> Path:
     return Path(platformdirs.user_cache_dir("buildaface")) / f"faces-{key}.npz"
 
 
-def load_photos(root: str | Path, cache: bool = True) -> PhotoSet:
-    """Every photo of ``root/labels.csv`` measured (cached in the user cache folder)."""
+def load_photos(root: str | Path, cache: bool = True, limit: int | None = None) -> PhotoSet:
+    """Every photo of ``root/labels.csv`` (the first ``limit``) measured (cached in the user
+    cache folder)."""
     import cv2
 
     from analysis.faces import DlibDetector, DlibLandmarker
 
     root = Path(root)
     with open(root / "labels.csv", encoding="utf-8", newline="") as fh:
-        rows = list(csv.DictReader(fh))
+        rows = list(csv.DictReader(fh))[:limit]
     path = _cache_path(root, rows)
     if cache and path.exists():
         try:

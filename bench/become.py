@@ -21,9 +21,12 @@ def validity() -> dict:
     import numpy as np
 
     from analysis.performance_fit import _load_content, check, load_photos, summary
+    from bench import quick
 
-    photos = load_photos(FACES)
+    photos = load_photos(FACES, limit=240 if quick() else None)
     chars, presets = _load_content()
+    if quick():  # a smoke run: one character, a few photos
+        chars = dict(list(chars.items())[:1])
     checks = check(photos, chars, presets)
     out = summary(checks)
     for calibrated, tag in ((False, "prior"), (True, "calibrated")):

@@ -29,11 +29,14 @@ def speed(seconds: float = 10.0, warmup: float = 2.0, source_fps: float = 60.0) 
     import pygame
 
     from analysis.frames import ArraySource
+    from bench import quick
     from bench.analysis import recorded_sequence
     from game.app import App
     from game.eventlog import MemoryEventLog
     from game.scenes.become import BecomeScene
 
+    if quick():  # a smoke run
+        seconds, warmup = 2.0, 1.0
     frames = recorded_sequence(300)
     with tempfile.TemporaryDirectory() as data:
         app = App((1280, 720), data_dir=Path(data), event_log=MemoryEventLog())
