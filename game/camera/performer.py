@@ -58,6 +58,10 @@ class Performer:
         if shape is not None:
             self._calibration.append(shape)
 
+    def clear_calm(self) -> None:
+        """Forget the calm frames so far (the child moved, or the face was refused)."""
+        self._calibration = []
+
     def finish_calibration(self) -> bool:
         """The median calm shape becomes the neutral (True), or the prior stays (False)."""
         shapes, self._calibration = self._calibration, []

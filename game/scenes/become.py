@@ -39,7 +39,13 @@ from game.scenes.base import UIScene
 from game.scenes.become_tile import REC_RED
 from game.scenes.character_select import load_characters
 from game.widgets import theme
-from game.widgets.camera_view import draw_card, draw_wrapped, frame_surface
+from game.widgets.camera_view import (
+    draw_card,
+    draw_face_ring,
+    draw_ring,
+    draw_wrapped,
+    frame_surface,
+)
 from game.widgets.icons import icon
 
 log = logging.getLogger(__name__)
@@ -160,6 +166,16 @@ class BecomeScene(UIScene):
             self.skip_calibration,
             name="skip_calibration",
         )
+        rb = self.px(64)
+        pr = self.preview_rect
+        self.redo_button = self.button(  # a grown-up: make the calm face again
+            pygame.Rect(pr.right - rb - self.px(8), pr.y - rb - self.px(12), rb, rb),
+            "face_neutral",
+            self.redo_calibration,
+            name="redo_calibration",
+            icon_scale=0.7,
+            radius=rb // 2,
+        )
         self._static = None
         self._sync()
 
@@ -175,6 +191,8 @@ class BecomeScene(UIScene):
             return
         stage = self.stage
         self.skip_button.visible = stage == "calibrate"
+        self.skip_button.toggled = self.calibration.refusals >= 2  # a grown-up may help
+        self.redo_button.visible = stage == "play"
         self.record_button.visible = stage in ("play", "countdown", "record")
         self.record_button.icon_name = "stop" if stage in ("countdown", "record") else "record"
         self.record_button.toggled = stage == "record"
@@ -228,9 +246,12 @@ class BecomeScene(UIScene):
 
     def _on_result(self, result, seq: int) -> None:
         if not self.calibration.done:
-            if result.gate.value == "ok":
+            done = self.calibration.observe(result)
+            if self.calibration.state == "hold" or done:  # a still, calm frame: kept
                 self.performer.add_calm(result)
-            if self.calibration.observe(result):
+            elif self.calibration.progress == 0.0:  # the ring emptied or was refused
+                self.performer.clear_calm()
+            if done:
                 used = self.performer.finish_calibration()
                 log.info("become: neutral shape %s", "calibrated" if used else "prior")
             return
@@ -240,6 +261,13 @@ class BecomeScene(UIScene):
     # --- actions --------------------------------------------------------------------------
     def skip_calibration(self) -> None:
         self.calibration.skip()  # the fitted human neutral stays
+        self._sync()
+
+    def redo_calibration(self) -> None:
+        """A grown-up's button: make the calm face again (the avatar rests meanwhile)."""
+        self.calibration.redo()
+        self.performer.clear_calm()
+        self.performer.lose()
         self._sync()
 
     def toggle_record(self) -> None:
@@ -266,13 +294,14 @@ class BecomeScene(UIScene):
         self.take = self.recorder.stop(max_keys=face.strip.capacity())  # as many as it shows
         self.app.event_log.record("become_record_end", seconds=round(elapsed, 2),
                                   keys=len(self.take.keys))  # fmt: skip
-        face.load_timeline_file(self._save_take(self.take))
+        face.load_timeline_file(self._save_take(self.take, face.timelines_dir()))
 
-    def _save_take(self, timeline) -> Path:
+    def _save_take(self, timeline, folder: Path) -> Path:
+        """The take in Build-a-Face's timelines folder (the child's own during a therapist's
+        session), so it is kept and listed with the child's other timelines."""
         from engine.timeline import save_timeline
 
         stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(self.app.wall_clock()))
-        folder = self.app.data_dir / "timelines"
         path = folder / f"take-{stamp}.json"
         n = 1
         while path.exists():
@@ -318,7 +347,7 @@ class BecomeScene(UIScene):
         if self.result is not None and self.result.gate.value != "ok":
             return face_message(self.result.gate)
         if stage == "calibrate":
-            return _("Make a calm face")
+            return self.calibration.message()
         if stage == "countdown":
             return _("Get ready...")
         if stage == "record":
@@ -361,27 +390,38 @@ class BecomeScene(UIScene):
     def _draw_card(self, surface) -> None:
         cr = self.card_rect
         stage = self.stage
-        ic = {"calibrate": "face_neutral", "record": "record", "countdown": "clock"}.get(
+        if stage == "calibrate":
+            self._draw_calm(surface)
+            return
+        ic = {"record": "record", "countdown": "clock"}.get(
             stage, "face" if self.face_ok or stage != "play" else "person"
         )
         isz = self.px(72)
         col = REC_RED if stage == "record" else theme.ACCENT
         img = icon(ic, isz, col)
         surface.blit(img, img.get_rect(center=(cr.centerx, cr.y + self.px(58))))
-        text_cy = cr.y + self.px(150) if stage == "calibrate" else cr.centery + self.px(36)
-        draw_wrapped(surface, self.status_text(), cr.inflate(-self.px(28), 0), text_cy, self.s, 30)
-        if stage == "calibrate" and self.result is not None:
-            prog = self.calibration.progress(self.result)
-            bar = pygame.Rect(cr.x + self.px(24), cr.y + self.px(196), cr.w - self.px(48),
-                              self.px(10))  # fmt: skip
-            theme.rounded(surface, bar, (222, 232, 230), 5)
-            if prog > 0:
-                theme.rounded(surface, pygame.Rect(bar.x, bar.y, int(bar.w * prog), bar.h),
-                              theme.ACCENT, 5)  # fmt: skip
+        draw_wrapped(surface, self.status_text(), cr.inflate(-self.px(28), 0),
+                     cr.centery + self.px(36), self.s, 30)  # fmt: skip
         if stage == "record":
             left = max(0.0, MAX_S - self.recorder.elapsed(self.app.time))
             theme.text(surface, f"{int(math.ceil(left))} s", (cr.centerx, cr.bottom - self.px(34)),
                        self.px(34), REC_RED)  # fmt: skip
+
+    def _draw_calm(self, surface) -> None:
+        """The calm-face step, as in Mirror: a ring that fills while the child holds still
+        (peach when a face was refused), the calm face icon in it, and what to do."""
+        cr = self.card_rect
+        step = self.calibration
+        radius = min(cr.w * 0.22, self.px(62))
+        centre = (cr.centerx, cr.y + self.px(24) + radius)
+        color = theme.PEACH if step.state == "refused" else theme.ACCENT
+        draw_ring(surface, centre, radius, step.progress, self.px(10), color=color)
+        img = icon("face_neutral", int(radius * 1.1), theme.ACCENT)
+        surface.blit(img, img.get_rect(center=centre))
+        text = pygame.Rect(cr.x, cr.y, cr.w, cr.h).inflate(-self.px(28), 0)
+        top = centre[1] + radius + self.px(12)
+        bottom = self.skip_button.rect.top - self.px(8)
+        draw_wrapped(surface, self.status_text(), text, (top + bottom) / 2, self.s, 28)
 
     def _draw_countdown(self, surface) -> None:
         ar = self.avatar_rect
@@ -413,9 +453,12 @@ class BecomeScene(UIScene):
             self._preview = frame_surface(frame, pr.size, mirrored=True)
             self._preview_seq = seq
         surface.blit(self._preview, pr)
+        r = self.result
         if not self.face_ok:
             veil = pygame.Surface(pr.size, pygame.SRCALPHA)
             veil.fill((251, 249, 243, 150))
             surface.blit(veil, pr)
             img = icon("person", self.px(64), theme.ACCENT)
             surface.blit(img, img.get_rect(center=pr.center))
+        elif stage == "calibrate" and r is not None and r.face is not None:
+            draw_face_ring(surface, pr, frame, r.face.box, self.calibration.progress, self.px(6))

@@ -19,6 +19,7 @@ PHOTOS = {  # one person (George W. Bush in the labelled set): neutral, smile, s
     "surprise": "George_W_Bush_0003.jpg",
 }
 SEGMENT = 45  # frames per photo (0.75 s at the game's 60 updates a second)
+CALM = 200  # the calm-face step: 1 s of prompt, then 2 s of holding still
 
 
 def photo_frame(name: str) -> np.ndarray:
@@ -79,11 +80,14 @@ def test_the_avatar_follows_a_real_face(bapp, frames):
     from analysis.frames import ArraySource
 
     src = ArraySource(
-        sequence(frames, "neutral", "smile", "surprise") + sequence(frames, "nobody", n=120)
+        sequence(frames, "neutral", n=CALM)
+        + sequence(frames, "smile", "surprise")
+        + sequence(frames, "nobody", n=120)
     )
     scene = become(bapp, src)
-    assert scene.stage == "calibrate" and scene.status_text() == "Make a calm face"
-    run(bapp, SEGMENT - 2)
+    assert scene.stage == "calibrate" and scene.status_text() == "Make a calm face, like me"
+    assert scene.performer.at_rest  # the avatar shows its calm face meanwhile
+    run(bapp, CALM - 2)
     assert scene.calibration.done and scene.performer.neutral_source == "calibrated"
     assert scene.stage == "play" and scene.performer.face_seen
     size = scene.character.rig.size
@@ -127,9 +131,9 @@ def test_recording_opens_build_a_face_with_keys_that_solve_on_every_character(ba
     from engine.timeline import load_timeline
     from game.scenes.build_a_face import BuildAFaceScene
 
-    seq = sequence(frames, "neutral", "smile") + sequence(frames, "smile", "surprise", n=90)
+    seq = sequence(frames, "neutral", n=CALM) + sequence(frames, "smile", "surprise", n=120)
     scene = become(bapp, ArraySource(seq + sequence(frames, "neutral", n=240)))
-    run(bapp, SEGMENT + 5)
+    run(bapp, CALM + 5)
     assert scene.stage == "play"
     tap_button(bapp, scene, "record")
     assert scene.stage == "countdown"
@@ -137,7 +141,7 @@ def test_recording_opens_build_a_face_with_keys_that_solve_on_every_character(ba
     assert scene.stage == "countdown" and scene.countdown.number == 1
     run(bapp, 4)
     assert scene.stage == "record"
-    run(bapp, 150)  # 2.5 s of smile → surprise
+    run(bapp, 150)  # 2.5 s: the surprise, then the calm face again
     tap_button(bapp, scene, "record")  # stop
     face = bapp.top
     assert isinstance(face, BuildAFaceScene)
@@ -165,3 +169,49 @@ def test_recording_opens_build_a_face_with_keys_that_solve_on_every_character(ba
     assert face.editor.pose.same(face.keys[1].pose)
     ends = [e for e in bapp.event_log.events if e["kind"] == "become_record_end"]
     assert ends and ends[0]["keys"] == len(take.keys)
+
+
+def test_a_smile_is_not_taken_for_the_calm_face(bapp):
+    from analysis.frames import StillSource
+    from tests.game.test_mimic import astronaut_bgr
+
+    scene = become(bapp, StillSource(astronaut_bgr(), repeat=True))  # a broad smile
+    run(bapp, CALM)
+    assert not scene.calibration.done and scene.calibration.state == "refused"
+    assert scene.status_text() == "That's a lovely smile! Now a calm face, like mine."
+    assert scene.performer.at_rest and scene.performer.neutral_source == "prior"
+    assert not scene.record_button.visible  # nothing to record before the calm face
+
+
+def test_no_camera_is_a_kind_card_and_the_avatar_rests(bapp):
+    from tests.game.test_mimic import no_camera
+
+    scene = become(bapp, no_camera())
+    run(bapp, 30)
+    assert scene.stage == "camera"
+    assert scene.status_text() == "I can't find a camera. You can play with a photo!"
+    assert scene.performer.at_rest and not scene.record_button.visible
+    bapp.step(DT)  # drawing the card never fails
+
+
+def test_the_tile_opens_become_unless_a_session_leaves_it_out(bapp):
+    from game.scenes.become import BecomeScene
+    from game.scenes.mode_select import ModeSelectScene, session_allows
+    from tests.game.test_mimic import no_camera
+
+    bapp.state["camera_factory"] = no_camera
+    sel = bapp.push(ModeSelectScene(bapp))
+    bapp.step(DT)
+    tap_button(bapp, sel, "mode_become")
+    assert isinstance(bapp.top, BecomeScene)
+
+    class Runner:
+        ended = False
+
+        class config:  # noqa: N801 (a stand-in for the session's config)
+            modes = ("build", "mirror")
+
+    bapp.state["therapist_session"] = Runner()
+    assert not session_allows(bapp, "become")
+    Runner.config.modes = ("become",)
+    assert session_allows(bapp, "become")
