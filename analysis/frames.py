@@ -102,13 +102,45 @@ def as_bgr(image: np.ndarray) -> np.ndarray:
     raise ValueError(f"expected an image (H, W), (H, W, 3) or (H, W, 4), got shape {a.shape}")
 
 
+MAX_IMAGE_PIXELS = 64_000_000  # a photo of 8000 x 8000: far more than a face needs
+
+
+def _check_image_size(path: Path) -> None:
+    """Refuse an image whose header declares more than MAX_IMAGE_PIXELS (read from the header
+    only, before anything is decoded; a 50000 x 50000 PNG would need gigabytes)."""
+    from PIL import Image
+
+    bomb_limit, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # the size, our limit
+    try:
+        with Image.open(path) as im:
+            w, h = im.size
+    except (OSError, ValueError, SyntaxError):
+        return  # not a format Pillow knows: OpenCV decides
+    finally:
+        Image.MAX_IMAGE_PIXELS = bomb_limit
+    if w * h > MAX_IMAGE_PIXELS:
+        raise ValueError(
+            f"{path}: the image is {w}x{h} pixels; at most {MAX_IMAGE_PIXELS // 1_000_000} "
+            "megapixels (make it smaller)"
+        )
+
+
 def load_image(path: str | Path) -> np.ndarray:
     """Read an image file as BGR uint8 (H, W, 3), with a friendly error."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file")
+    if path.is_dir():
+        raise ValueError(f"{path}: a folder, not an image file")
+    if not path.is_file():
+        raise ValueError(f"{path}: not a regular file (a pipe or a device?)")
+    _check_image_size(path)
     data = np.fromfile(str(path), dtype=np.uint8)
-    image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    try:
+        image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    except cv2.error as exc:
+        first = str(exc).strip().splitlines()[-1][:120]
+        raise ValueError(f"{path}: the image cannot be read ({first})") from None
     if image is None:
         raise ValueError(f"{path}: not an image file this program can read")
     return image

@@ -162,12 +162,19 @@ def _fraction(data, key, path, prefix, default=None):
     return float(value)
 
 
+MAX_INPUT_SIDE = 4096  # a model's input image side (40000² would allocate 18 GB)
+
+
 def _input_spec(inp: dict, path, detector: bool) -> InputSpec:
     colour = _choice(inp, "colour", COLOURS, path, "input.")
     channels = 1 if colour == "grey" else 3
     size = require(inp, "size", list, path, "input.")
-    if len(size) != 2 or not all(isinstance(v, int) and v > 0 for v in size):
-        raise FileFormatError(path, "input.size", "[width, height] as two positive integers")
+    if len(size) != 2 or not all(
+        isinstance(v, int) and not isinstance(v, bool) and 0 < v <= MAX_INPUT_SIDE for v in size
+    ):
+        raise FileFormatError(
+            path, "input.size", f"[width, height] as two integers from 1 to {MAX_INPUT_SIDE}"
+        )
     std = _numbers(inp, "std", channels, path, "input.", default=(1.0,) * channels)
     if any(s == 0 for s in std):
         raise FileFormatError(path, "input.std", "non-zero numbers")

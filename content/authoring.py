@@ -11,7 +11,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from engine.pose import Pose
+from engine.pose import D_RANGE, POINT_RANGE, Pose
 from engine.rig import Rig
 from engine.sketch import curve_from_canvas_points
 from engine.solve import neutral_points
@@ -36,6 +36,12 @@ def parse_stroke(text: str) -> tuple[str, np.ndarray]:
             raise ValueError(f"stroke '{region}': sample {token!r} is not two numbers") from None
         if not (np.isfinite(x) and np.isfinite(y)):
             raise ValueError(f"stroke '{region}': sample {token!r} is not finite")
+        lo, hi = POINT_RANGE
+        if not (lo <= x <= hi and lo <= y <= hi):
+            raise ValueError(
+                f"stroke '{region}': sample {token!r} is outside the canvas "
+                f"(canvas coordinates are 0..1, at most [{lo:g}, {hi:g}])"
+            )
         pts.append((x, y))
     if len(pts) < 2:
         raise ValueError(f"stroke '{region}' needs at least 2 samples, got {len(pts)}")
@@ -50,6 +56,8 @@ def parse_d(text: str) -> tuple[str, float]:
         v = float(value)
     except ValueError:
         raise ValueError(f"--d {region}: {value!r} is not a number") from None
+    if not (np.isfinite(v) and D_RANGE[0] <= v <= D_RANGE[1]):
+        raise ValueError(f"--d {region}: {value!r} is not a number in {D_RANGE}")
     return region.strip(), v
 
 

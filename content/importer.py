@@ -126,6 +126,7 @@ def _regions(setup, path, layout, joints, height) -> list[dict]:
             d = o.get("d", d_default[r.split("_")[0]] * scale)
             if r == "mouth_lower" and "d" not in o:
                 d = 0.2 * scale
+            _check_d(d, path, f"regions.{r}.d")
             regions.append(
                 {
                     "name": r,
@@ -152,8 +153,15 @@ def _regions(setup, path, layout, joints, height) -> list[dict]:
                 raise FileFormatError(path, f + ".joints", f"joints listed under 'joints' ({j!r})")
         canvas = require(entry, "canvas", list, path, f + ".")
         d = require(entry, "d", (int, float), path, f + ".")
+        _check_d(d, path, f + ".d")
         regions.append({"name": name, "joints": list(js), "canvas": canvas, "d": float(d)})
     return regions
+
+
+def _check_d(d, path, field: str) -> None:
+    """A region's d (the depth of its tangent ray cast, eq. 3.6): a positive finite number."""
+    if isinstance(d, bool) or not isinstance(d, int | float) or not np.isfinite(d) or d <= 0:
+        raise FileFormatError(path, field, f"a positive number (the region's depth), found {d!r}")
 
 
 def _parts(setup: dict, setup_path: Path, n_vertices: int) -> str | list[str] | None:

@@ -154,8 +154,8 @@ class Pose:
             if kind not in KINDS:
                 raise FileFormatError(path, prefix + "kind", f"one of {', '.join(KINDS)}")
             joints = require(entry, "joints", int, path, prefix)
-            if joints < 1:
-                raise FileFormatError(path, prefix + "joints", "a joint count of at least 1")
+            if not 1 <= joints <= 64:
+                raise FileFormatError(path, prefix + "joints", "a joint count from 1 to 64")
             dims = 2 if kind == "canvas" else 3
             need = edit_point_count(joints)
             points = _number_array(
@@ -164,6 +164,7 @@ class Pose:
                 path,
                 prefix + "points",
                 f"{need} edit points of {dims} numbers",
+                POINT_RANGE,
             )
             disp = _number_array(
                 entry.get("displacement", [0, 0, 0]),
@@ -171,6 +172,7 @@ class Pose:
                 path,
                 prefix + "displacement",
                 "3 numbers",
+                (-DISPLACEMENT_LIMIT, DISPLACEMENT_LIMIT),
             )
             normal = None
             if "plane_normal" in entry:
@@ -191,13 +193,25 @@ class Pose:
         return cls(curves, d, name)
 
 
-def _number_array(value, shape, path, field_name, expected) -> np.ndarray:
+# Normalized coordinates: edit points within a canvas (or B) size beyond each side, a
+# displacement of at most two B sizes. Further out is not a drawing but a damaged file (with
+# 1e308 the joints land above the eyes).
+POINT_RANGE = (-1.0, 2.0)
+DISPLACEMENT_LIMIT = 2.0
+
+
+def _number_array(value, shape, path, field_name, expected, limits=None) -> np.ndarray:
     try:
         arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise FileFormatError(path, field_name, expected) from None
     if arr.shape != shape or not np.all(np.isfinite(arr)):
         raise FileFormatError(path, field_name, f"{expected}, found shape {arr.shape}")
+    if limits is not None and not np.all((arr >= limits[0]) & (arr <= limits[1])):
+        worst = float(arr.flat[np.argmax(np.abs(arr - np.clip(arr, *limits)))])
+        raise FileFormatError(
+            path, field_name, f"{expected} in [{limits[0]:g}, {limits[1]:g}], found {worst:g}"
+        )
     return arr
 
 

@@ -61,6 +61,18 @@ def main(argv: list[str] | None = None) -> int:
     except (CommandError, ValueError, FileNotFoundError) as exc:
         print(f"buildaface {args.command}: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a folder, a full disk, a read-only place: one line, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"buildaface {args.command}: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print(f"buildaface {args.command}: an input is nested too deeply", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:  # analysis._deps.MissingDependency: what to install or fix
+        if type(exc).__name__ != "MissingDependency":
+            raise
+        print(f"buildaface {args.command}: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -202,7 +202,6 @@ def _print_result(result, label: str = "") -> None:
 
 
 def run_analyze(args: argparse.Namespace) -> int:
-    import cv2
 
     from analysis.frames import is_image_path, load_image, open_source
     from analysis.pipeline import Analyzer, analyze_image
@@ -226,7 +225,7 @@ def run_analyze(args: argparse.Namespace) -> int:
             print(f"{path}: {len(faces)} face(s)")
             _print_result(result)
         if args.annotate:
-            cv2.imwrite(str(args.annotate), annotate(image, result))
+            _write_image(args.annotate, annotate(image, result))
         return 0
     analyzer = Analyzer(tracker, classifier, mirrored=False)
     frames, last, last_frame = [], None, None
@@ -253,8 +252,23 @@ def run_analyze(args: argparse.Namespace) -> int:
         if last is not None:
             _print_result(last, "last face: ")
     if args.annotate and last is not None:
-        cv2.imwrite(str(args.annotate), annotate(last_frame, last))
+        _write_image(args.annotate, annotate(last_frame, last))
     return 0
+
+
+def _write_image(out: str, image) -> None:
+    """``--annotate``: encoded first, written atomically (a missing or read-only folder, a full
+    disk: one line and a non-zero exit, never a silent nothing)."""
+    import cv2
+
+    from game.cli import CommandError
+    from game.cli.render import check_out, write_atomic_with
+
+    path = check_out(out, (".png", ".jpg", ".jpeg"))
+    ok, data = cv2.imencode(path.suffix.lower(), image)
+    if not ok:
+        raise CommandError(f"--annotate {out}: the image could not be encoded")
+    write_atomic_with(path, lambda tmp: tmp.write_bytes(data.tobytes()))
 
 
 # --- score and match --------------------------------------------------------------------------

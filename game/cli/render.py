@@ -147,14 +147,54 @@ def load_pose(spec: str):
         raise CommandError(f"no preset {spec!r} ({exc}); presets: {known}") from None
 
 
+RENDER_MEMORY_BYTES = 1 << 30  # llvmpipe refuses framebuffers much beyond this
+
+
+def gl_size_limit(ctx) -> int:
+    """The largest image side this GL context can render to."""
+    info = ctx.info
+    limits = [int(info.get(k, 0) or 0) for k in ("GL_MAX_RENDERBUFFER_SIZE", "GL_MAX_TEXTURE_SIZE")]
+    viewport = info.get("GL_MAX_VIEWPORT_DIMS")
+    if viewport:
+        limits.append(int(min(viewport)))
+    limits = [v for v in limits if v > 0]
+    return min(limits) if limits else 8192
+
+
 def _renderer(character, size, samples):
+    import moderngl
+
     from engine.render import GLUnavailable, Renderer, create_offscreen_context
 
     try:
         ctx = create_offscreen_context()
     except GLUnavailable as exc:
         raise CommandError(str(exc)) from None
-    return Renderer(ctx, character, size=size, samples=samples, supersample=2)
+    limit = gl_size_limit(ctx)
+    if max(size) > limit:
+        raise CommandError(
+            f"--size {size[0]}x{size[1]} is larger than this renderer can draw "
+            f"(at most {limit} pixels a side here)"
+        )
+    w, h = size
+    layers = max(1, samples) * 2  # colour + depth, per sample
+
+    def need(ss: int) -> int:
+        return (w * ss) * (h * ss) * 4 * layers
+
+    supersample = 2 if 2 * max(size) <= limit and need(2) <= RENDER_MEMORY_BYTES else 1
+    if need(supersample) > RENDER_MEMORY_BYTES:
+        raise CommandError(
+            f"--size {w}x{h} with --samples {samples} needs {need(1) / 2**30:.1f} GiB of render "
+            f"memory (at most {RENDER_MEMORY_BYTES / 2**30:.0f} GiB): use a smaller --size or "
+            "fewer --samples"
+        )
+    try:
+        return Renderer(ctx, character, size=size, samples=samples, supersample=supersample)
+    except (moderngl.Error, MemoryError) as exc:
+        raise CommandError(
+            f"the renderer cannot make a {size[0]}x{size[1]} image ({exc}); try a smaller --size"
+        ) from None
 
 
 def _camera(renderer, view: str, size, zoom: float = 1.3):
@@ -169,18 +209,71 @@ def _solve(character, pose):
     return solve(character.rig, pose)
 
 
+def check_out(out: str, suffixes: tuple[str, ...] = ()) -> Path:
+    """``--out`` checked before any work: not a folder, not a symbolic link (its target would
+    be overwritten), a folder that exists or can be made. Returns the path."""
+    path = Path(out)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise CommandError(f"--out must end in {' or '.join(suffixes)}, got {out!r}")
+    if path.is_symlink():
+        raise CommandError(f"--out {out}: a symbolic link; give a plain file path (not written)")
+    if path.is_dir():
+        raise CommandError(f"--out {out}: a folder; give a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CommandError(
+            f"--out {out}: cannot create the folder {path.parent} ({exc.strerror or exc})"
+        ) from None
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        raise CommandError(f"--out {out}: the folder {path.parent} is not writable")
+    return path
+
+
+def write_atomic_with(out: Path, write) -> None:
+    """``write(tmp_path)`` into a temporary file beside ``out``, then rename it over ``out``:
+    a full disk or a failure leaves the old file as it was and no partial file behind."""
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=f".tmp{out.suffix}", dir=out.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        if out.is_symlink():  # appeared meanwhile: still never write through it
+            raise CommandError(f"--out {out}: a symbolic link; give a plain file path")
+        os.replace(tmp, out)
+    except OSError as exc:
+        _unlink(tmp)
+        why = exc.strerror or str(exc)
+        raise CommandError(
+            f"could not write {out}: {why} (an existing file is unchanged)"
+        ) from None
+    except BaseException:
+        _unlink(tmp)
+        raise
+
+
+def _unlink(path) -> None:
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+
+
 def _save_png(img, out: str) -> None:
     from PIL import Image
 
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(img, "RGBA").save(path)
+    path = check_out(out)
+    write_atomic_with(path, lambda tmp: Image.fromarray(img, "RGBA").save(tmp, format="PNG"))
 
 
 # --- commands ----------------------------------------------------------------------------
 def cmd_render(args: argparse.Namespace) -> int:
     size = parse_size(args.size)
     bg = parse_color(args.background)
+    check_out(args.out)
     character = load_character(args.character)
     pose = load_pose(args.pose)
     if args.highlight is not None and args.highlight not in character.rig.region_index:
@@ -230,6 +323,7 @@ def sheet(tiles, rows: int, cols: int, tile, row_labels=(), col_labels=(), bg=(1
 def cmd_retarget(args: argparse.Namespace) -> int:
     size = parse_size(args.size)
     bg = parse_color(args.background)
+    check_out(args.out)
     ids = [c for c in args.characters.split(",") if c] or character_ids()
     if not ids:
         raise CommandError("no characters to show: pass --characters a,b,…")
@@ -250,6 +344,7 @@ def cmd_retarget(args: argparse.Namespace) -> int:
 def cmd_contact_sheet(args: argparse.Namespace) -> int:
     size = parse_size(args.size)
     bg = parse_color(args.background)
+    check_out(args.out)
     ids = [c for c in args.characters.split(",") if c] or character_ids()
     presets = [p for p in args.presets.split(",") if p] or preset_names()
     if not ids or not presets:
@@ -279,10 +374,8 @@ def cmd_animate(args: argparse.Namespace) -> int:
     bg = parse_color(args.background)
     if not 1 <= args.fps <= 60:
         raise CommandError(f"--fps must be between 1 and 60, got {args.fps}")
-    out = Path(args.out)
+    out = check_out(args.out, (".gif", ".mp4"))
     kind = out.suffix.lower()
-    if kind not in (".gif", ".mp4"):
-        raise CommandError(f"--out must end in .gif or .mp4, got {args.out!r}")
     if not Path(args.timeline).is_file():
         raise CommandError(f"timeline file not found: {args.timeline}")
     timeline = load_timeline(args.timeline)
@@ -293,41 +386,43 @@ def cmd_animate(args: argparse.Namespace) -> int:
     cam = _camera(r, args.view, size)
     count = max(1, int(round(timeline.duration * args.fps)) + 1)
     opaque = bg if bg[3] > 0 else (1.0, 1.0, 1.0, 1.0)  # video frames have no alpha
-    frames = []
-    for i in range(count):
-        pose = timeline.sample(i / args.fps, character.rig)
-        img = r.render(_solve(character, pose), cam, background=opaque)
-        frames.append(np.ascontiguousarray(img[..., :3]))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if kind == ".gif":
-        from PIL import Image
 
-        images = [Image.fromarray(f, "RGB") for f in frames]
+    def frames():  # rendered one at a time, straight to the writer: memory stays flat
+        for i in range(count):
+            pose = timeline.sample(i / args.fps, character.rig)
+            img = r.render(_solve(character, pose), cam, background=opaque)
+            yield np.ascontiguousarray(img[..., :3])
+
+    if kind == ".gif":
+        from game.cli.gif import GifStream
+
         # GIF delays are whole hundredths of a second: 15 fps alternates 70 and 60 ms so the
         # animation keeps its rate (one fixed 67 ms would be written as 60: 16.7 fps)
         ends = [round(k * 100 / args.fps) * 10 for k in range(1, count + 1)]
         delays = [b - a for a, b in zip([0, *ends[:-1]], ends, strict=True)]
-        images[0].save(
-            out,
-            save_all=True,
-            append_images=images[1:],
-            duration=delays,
-            loop=0,
-            optimize=False,
-        )
+
+        def write_gif(tmp: Path) -> None:
+            with open(tmp, "wb") as fh, GifStream(fh, size) as gif:
+                for frame, delay in zip(frames(), delays, strict=True):
+                    gif.add(frame, delay)
+
+        write_atomic_with(out, write_gif)
     else:
         try:
             import imageio.v2 as imageio
         except ImportError as exc:
             raise CommandError(f"MP4 needs imageio and imageio-ffmpeg ({exc})") from None
-        even = [f[: f.shape[0] // 2 * 2, : f.shape[1] // 2 * 2] for f in frames]
-        try:
-            with imageio.get_writer(
-                out, fps=args.fps, codec="libx264", macro_block_size=2, pixelformat="yuv420p"
-            ) as writer:
-                for f in even:
-                    writer.append_data(f)
-        except (RuntimeError, OSError) as exc:
-            raise CommandError(f"could not write {out} with ffmpeg: {exc}") from None
+
+        def write_mp4(tmp: Path) -> None:
+            try:
+                with imageio.get_writer(
+                    tmp, fps=args.fps, codec="libx264", macro_block_size=2, pixelformat="yuv420p"
+                ) as writer:
+                    for f in frames():
+                        writer.append_data(f[: f.shape[0] // 2 * 2, : f.shape[1] // 2 * 2])
+            except (RuntimeError, OSError) as exc:
+                raise CommandError(f"could not write {out} with ffmpeg: {exc}") from None
+
+        write_atomic_with(out, write_mp4)
     print(f"wrote {out}: {count} frames at {args.fps} fps ({timeline.duration:.2f} s)")
     return 0
