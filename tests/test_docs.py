@@ -66,22 +66,49 @@ def test_the_docs_show_commands():
 # ------------------------------------------------------------------------------- inputs
 def _astronaut(path: Path) -> Path:
     from PIL import Image
+    from skimage import data
 
-    skimage_data = pytest.importorskip("skimage.data", reason="scikit-image (the test extra)")
-    Image.fromarray(skimage_data.astronaut()).save(path)
+    Image.fromarray(data.astronaut()).save(path)
     return path
 
 
 def _landmark_model(folder: Path) -> Path:
-    """The tiny 98-point model of tests/analysis/test_onnx_models.py, with its sidecar."""
-    from analysis.onnx_models import sidecar_path
-    from tests.analysis.test_onnx_models import mean_linear_model, wflw_template
+    """A tiny 98-point (WFLW) ONNX model with its sidecar: it always answers the synthetic
+    face of tests/analysis/conftest.py, placed in the crop (onnx.helper, no download)."""
+    import onnx
+    from onnx import TensorProto, helper
 
-    template = wflw_template()
-    path = mean_linear_model(
-        folder / "M.onnx", "input", [1, 3, 112, 112], "landmarks",
-        np.zeros(98 * 2), template.reshape(-1),
-    )  # fmt: skip
+    from analysis.layouts import LAYOUTS, SEMANTIC_INDEX
+    from analysis.onnx_models import sidecar_path
+    from tests.analysis.conftest import synthetic_face
+
+    template = np.full((98, 2), 0.5)
+    face = synthetic_face(mouth_open=0.2)
+    unit = np.stack([0.5 + 0.4 * face[:, 0], 0.25 - 0.4 * face[:, 1]], axis=1)
+    for name, idx in LAYOUTS["wflw98"][1].items():
+        template[list(idx)] = unit[SEMANTIC_INDEX[name]]
+    nodes = [  # landmarks = 0 · mean(input) + template
+        helper.make_node("ReduceMean", ["input"], ["m"], axes=[1, 2, 3], keepdims=1),
+        helper.make_node("Reshape", ["m", "shape"], ["m2"]),
+        helper.make_node("MatMul", ["m2", "W"], ["z"]),
+        helper.make_node("Add", ["z", "B"], ["landmarks"]),
+    ]
+    inits = [
+        helper.make_tensor("shape", TensorProto.INT64, [2], [1, 1]),
+        helper.make_tensor("W", TensorProto.FLOAT, [1, 196], [0.0] * 196),
+        helper.make_tensor("B", TensorProto.FLOAT, [196], template.reshape(-1).tolist()),
+    ]
+    graph = helper.make_graph(
+        nodes,
+        "docs",
+        [helper.make_tensor_value_info("input", TensorProto.FLOAT, [1, 3, 112, 112])],
+        [helper.make_tensor_value_info("landmarks", TensorProto.FLOAT, [1, 196])],
+        inits,
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)])
+    model.ir_version = 8
+    path = folder / "M.onnx"
+    onnx.save(model, str(path))
     sidecar = {
         "schema": "buildaface.onnx-model/1",
         "role": "landmarks",
