@@ -156,8 +156,8 @@ PLANTS = (
         "gif-fixed-delay",
         "GIF frames get one rounded delay (15 fps plays at 16.7)",
         "game/cli/render.py",
-        "            duration=delays,",
-        "            duration=int(round(1000 / args.fps)),",
+        "                    gif.add(frame, delay)",
+        "                    gif.add(frame, int(round(1000 / args.fps)))",
         ("tests/render/test_cli.py::test_a_gif_at_15_fps_plays_at_15_fps",),
     ),
     Plant(

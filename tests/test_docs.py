@@ -294,3 +294,47 @@ def test_documented_command_runs(where, line, workdir):
     if run.returncode == 2 and argv == words and "required" in run.stderr:
         return  # a bare command name (its --help ran above)
     assert run.returncode == 0, f"{where}: {line!r} → {argv}\n{run.stdout[-2000:]}{run.stderr}"
+
+
+# ------------------------------------------------------------------------------- tables
+MATCH_PHOTOS = {
+    "scikit-image's astronaut": lambda folder: _astronaut(folder / "astronaut.png"),
+    "matplotlib's Grace Hopper": lambda folder: Path(
+        __import__("matplotlib.cbook").cbook.get_sample_data("grace_hopper.jpg", asfileobj=False)
+    ),
+}
+
+
+def _match_table() -> tuple[list[str], dict[str, list[list[tuple[str, int]]]]]:
+    """docs/analysis.md's `buildaface match` table: characters, photo -> top three per one."""
+    text = (ROOT / "docs" / "analysis.md").read_text(encoding="utf-8")
+    rows = [ln for ln in text.splitlines() if ln.startswith("| ")]
+    header = next(ln for ln in rows if ln.startswith("| photo |"))
+    characters = [c.strip() for c in header.strip("|").split("|")[1:]]
+    table = {}
+    for ln in rows:
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        label = next((p for p in MATCH_PHOTOS if cells[0].startswith(p)), None)
+        if label:
+            table[label] = [
+                [(pose, int(v)) for pose, v in re.findall(r"(\w+) (\d+)", cell)]
+                for cell in cells[1:]
+            ]
+    return characters, table
+
+
+def test_the_match_table_in_analysis_md_reproduces(tmp_path, capsys):
+    from game.cli import main
+
+    characters, table = _match_table()
+    assert characters == ["boy", "girl", "cat", "blu"] and set(table) == set(MATCH_PHOTOS)
+    for label, cells in table.items():
+        image = MATCH_PHOTOS[label](tmp_path)
+        for character, documented in zip(characters, cells, strict=True):
+            assert main(["match", "--image", str(image), "--character", character, "--json"]) == 0
+            ranking = json.loads(capsys.readouterr().out)["ranking"][:3]
+            got = [(r["pose"], round(r["overall"])) for r in ranking]
+            stale = f"docs/analysis.md's match table, {label} on {character}: now {got}"
+            assert [p for p, _ in got] == [p for p, _ in documented], stale
+            for (_, value), (_, shown) in zip(got, documented, strict=True):
+                assert abs(value - shown) <= 1, stale
