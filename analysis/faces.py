@@ -9,7 +9,12 @@ detector confirms the face in a small window around the track (a few ms), so a f
 is dropped instead of being "tracked" on the background. With several faces in view the
 largest is taken, ties going to the most central (``pick_face``).
 
-Any landmark model with the ``Landmarker`` shape can replace dlib's (analysis.onnx_models)."""
+Any landmark model with the ``Landmarker`` shape can replace dlib's (analysis.onnx_models).
+
+Still photos (``find_face``, ``FaceTracker.find``) get a search the live path cannot afford: the
+frame as it is, then padded (tight web crops cut off the chin and the brows, which dlib's HOG
+window needs) and scaled up so small photos (~100 px) reach the detector's window, then the
+same at twice the size (``StillSearch``; fitted on the labelled photos, docs/analysis.md)."""
 
 from __future__ import annotations
 
@@ -108,6 +113,18 @@ class DlibDetector:
         self.last_scores = np.asarray(scores, dtype=np.float64).reshape(-1)
         return boxes / scale
 
+    def detect_fine(self, grey: np.ndarray) -> np.ndarray:
+        """A slower, more thorough detection for still photos: no shrinking, one more level
+        of pyramid upsampling (~4x the cost of ``detect``)."""
+        with _DETECTOR_LOCK:
+            rects, scores, _ = self._detector.run(
+                np.ascontiguousarray(grey), self.upsample + 1, 0.0
+            )
+        self.last_scores = np.asarray(scores, dtype=np.float64).reshape(-1)
+        return np.array(
+            [[r.left(), r.top(), r.right(), r.bottom()] for r in rects], dtype=np.float64
+        ).reshape(-1, 4)
+
 
 class DlibLandmarker:
     """dlib's 68-point shape predictor (ibug68 layout) from face-recognition-models.
@@ -126,6 +143,81 @@ class DlibLandmarker:
         x0, y0, x1, y1 = (int(round(v)) for v in box)
         shape = self._predictor(grey, self._rect(x0, y0, x1, y1))
         return np.array([(p.x, p.y) for p in shape.parts()], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class StillSearch:
+    """How a still photo is searched for a face, pass after pass until one finds it.
+
+    ``pad``: each side is padded by this fraction of the photo's larger side (a tight crop gives
+    the detector the margin around the face it was trained with); ``border``: "replicate" (the
+    edge pixels repeated) or "constant" (the photo's median grey); ``min_side``: a padded photo
+    smaller than this is scaled up to it (its larger side, pixels); ``second_scale``: the last
+    pass runs the detector again at this many times that size (dlib's HOG window is 80 px).
+    Each pass works with any ``Detector``; landmarks are taken in the pass's image and mapped
+    back to the photo's pixels (they may lie outside a tight crop: a cut-off chin is guessed)."""
+
+    pad: float = 0.3
+    border: str = "replicate"
+    min_side: int = 400
+    second_scale: float = 2.0
+
+    def prepared(self, image: np.ndarray, scale_more: float = 1.0) -> tuple[np.ndarray, float, int]:
+        """(image, scale, pad): the padded, scaled image (grey or BGR, like ``image``); photo
+        pixel p sits at (p + pad) * scale in it."""
+        h, w = image.shape[:2]
+        pad = int(round(self.pad * max(h, w)))
+        if self.border == "constant":
+            value = np.median(image.reshape(h * w, -1), axis=0).tolist()
+            img = cv2.copyMakeBorder(image, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=value)
+        else:
+            img = cv2.copyMakeBorder(image, pad, pad, pad, pad, cv2.BORDER_REPLICATE)
+        scale = max(1.0, self.min_side / max(img.shape[:2])) * scale_more
+        if scale != 1.0:
+            img = cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC)
+        return img, scale, pad
+
+
+STILL_PASSES = ("plain", "padded", "padded_x2")  # the names ``find_face`` reports
+
+
+def find_face(
+    frame: np.ndarray,
+    detector: Detector,
+    landmarker: Landmarker,
+    search: StillSearch | None = None,
+) -> tuple[Face | None, str | None]:
+    """The face of a still photo (BGR (H, W, 3) or grey (H, W) uint8) and the name of the pass
+    that found it (STILL_PASSES), or (None, None). Several faces: ``pick_face``'s choice."""
+    from analysis.frames import as_bgr
+
+    search = search or StillSearch()
+    frame = as_bgr(frame)
+    fine = getattr(detector, "detect_fine", None)
+    for name in STILL_PASSES:
+        if name == "plain":
+            img_frame, scale, pad = frame, 1.0, 0
+        else:
+            more = search.second_scale if name == "padded_x2" and fine is None else 1.0
+            img_frame, scale, pad = search.prepared(frame, more)
+        img = cv2.cvtColor(img_frame, cv2.COLOR_BGR2GRAY)
+        if name == "padded_x2" and fine is not None:
+            boxes = fine(img)
+        else:
+            boxes = detector.detect(img)
+        if len(boxes) == 0:
+            continue
+        scores = getattr(detector, "last_scores", None)
+        best = pick_face(boxes, img.shape[1], img.shape[0], scores)
+        box = boxes[best]
+        confidence = (
+            float(scores[best]) if scores is not None and len(scores) == len(boxes) else 1.0
+        )
+        landmarks = landmarker.landmarks(img_frame, img, box) / scale - pad
+        box = box / scale - pad
+        points = semantic_points(landmarks, landmarker.layout)
+        return Face(box, landmarks, landmarker.layout, points, True, confidence), name
+    return None, None
 
 
 CONFIDENT = 0.5  # detector scores at or above this count fully when picking a face
@@ -353,6 +445,12 @@ class FaceTracker:
         self._landmarks = None
         self._prev_grey = None
         self._misses = 0
+
+    def find(self, frame: np.ndarray, search: StillSearch | None = None) -> Face | None:
+        """The face of a still photo with the still-photo search (``find_face``); no tracking
+        state is touched."""
+        face, _ = find_face(frame, self.detector, self.landmarker, search)
+        return face
 
     def detect_all(self, frame: np.ndarray) -> list[Face]:
         """Every face in a still image (no tracking state touched), most confident first."""

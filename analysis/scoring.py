@@ -159,10 +159,13 @@ def _base(feature: str) -> tuple[str, str | None]:
     return feature, None
 
 
-def _hint(diff_face: np.ndarray, target_face: np.ndarray | None = None) -> Hint | None:
+def _hint(
+    diff_face: np.ndarray, target_face: np.ndarray | None = None, weights=None
+) -> Hint | None:
     """The most helpful hint from per-feature differences (target - face) in the *face's own*
     side convention (F,); ``target_face`` (F,) the target in that convention."""
-    weighted = np.array([abs(diff_face[i]) * WEIGHTS[f] for i, f in enumerate(FEATURES)])
+    w = np.array([WEIGHTS[f] for f in FEATURES]) if weights is None else np.asarray(weights)
+    weighted = np.abs(np.asarray(diff_face)) * w
     i = int(np.argmax(weighted))
     amount = float(abs(diff_face[i]))
     if amount < HINT_THRESHOLD:
@@ -194,29 +197,49 @@ def pair_sides(face: np.ndarray, mirrored: bool) -> np.ndarray:
     return np.asarray(face)[list(MIRROR)] if mirrored else np.asarray(face)
 
 
-def area_rms(values: np.ndarray, names: tuple[str, ...]) -> float:
-    """Weighted RMS of ``values`` (F,) over one area's features."""
+def area_rms(values: np.ndarray, names: tuple[str, ...], weights=None) -> float:
+    """Weighted RMS of ``values`` (F,) over one area's features (``weights`` (F,): per-feature
+    weights, WEIGHTS by default)."""
     idx = [FEATURE_INDEX[n] for n in names]
-    w = np.array([WEIGHTS[n] for n in names])
+    w = np.array([WEIGHTS[n] for n in names]) if weights is None else np.asarray(weights)[idx]
     return float(np.sqrt(np.sum(w * np.asarray(values)[idx] ** 2) / np.sum(w)))
 
 
-def area_score(diff: np.ndarray, names: tuple[str, ...]) -> float:
-    rms = area_rms(diff, names)
-    return float(100.0 * np.exp(-np.log(2.0) * (rms / HALF_SCORE_RMS) ** 2))
+def area_score(
+    diff: np.ndarray, names: tuple[str, ...], weights=None, half=HALF_SCORE_RMS
+) -> float:
+    rms = area_rms(diff, names, weights)
+    return float(100.0 * np.exp(-np.log(2.0) * (rms / half) ** 2))
 
 
 def compare(face: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Score:
-    """Score of relative features ``face`` (F,) against ``target`` (F,) (see module docstring).
+    """Score of relative features ``face`` (F,) against ``target`` (F,) (see module docstring),
+    with the default weights (the game uses the fitted ones: analysis.fitted).
 
     Identical features score exactly 100."""
+    weights = np.array([WEIGHTS[f] for f in FEATURES])
+    return compare_weighted(face, target, mirrored, weights, AREA_WEIGHTS, HALF_SCORE_RMS)
+
+
+def compare_weighted(
+    face: np.ndarray,
+    target: np.ndarray,
+    mirrored: bool,
+    weights: np.ndarray,
+    area_weights: Mapping[str, float],
+    half: float,
+    active_base: float = ACTIVE_BASE,
+) -> Score:
+    """``compare`` with explicit per-feature ``weights`` (F,), ``area_weights`` (area ->
+    weight), ``half`` (the weighted RMS difference, in ranges, that scores 50) and
+    ``active_base``. Identical features score exactly 100."""
     face = np.asarray(face, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     diff = target - pair_sides(face, mirrored)  # in the target's side convention
-    areas = {name: area_score(diff, names) for name, names in AREAS.items()}
-    weights = {a: AREA_WEIGHTS[a] * (ACTIVE_BASE + min(area_rms(target, n), 1.0))
-               for a, n in AREAS.items()}  # fmt: skip
-    overall = sum(weights[a] * s for a, s in areas.items()) / sum(weights.values())
+    areas = {name: area_score(diff, names, weights, half) for name, names in AREAS.items()}
+    area_w = {a: area_weights[a] * (active_base + min(area_rms(target, n, weights), 1.0))
+              for a, n in AREAS.items()}  # fmt: skip
+    overall = sum(area_w[a] * s for a, s in areas.items()) / sum(area_w.values())
     if np.all(diff == 0):
         overall = 100.0
     # back to the face's own sides for the hint (MIRROR is its own inverse)
@@ -224,7 +247,7 @@ def compare(face: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Sco
     return Score(
         overall=float(overall),
         areas=areas,
-        hint=_hint(diff_face, target[list(MIRROR)] if mirrored else target),
+        hint=_hint(diff_face, target[list(MIRROR)] if mirrored else target, weights),
         differences={f: float(d) for f, d in zip(FEATURES, diff_face, strict=True)},
     )
 

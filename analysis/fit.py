@@ -1,0 +1,490 @@
+"""Fit the scoring on labelled photos of real faces: ``python -m analysis.fit DATA_DIR``.
+
+DATA_DIR holds ``labels.csv`` (file, emotion, person) and ``images/`` (the layout of
+``../shared/data/faces``). Every photo goes once through the still-photo face search and dlib's
+68 points (``find_face``); the landmarks are cached outside the repository (the user cache dir,
+keyed by the data and the search settings), so refitting costs seconds. Then
+``analysis.fitted.fit_model`` fits the human neutral, the descriptor ranges and the mapping into
+the avatar's feature space, and the result is written to ``analysis/fitted_params.json``
+(``--out``), the only thing the game reads. The photos never ship with the game.
+
+This module is for fitting and benchmarks only (it reads files, uses worker processes)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import logging
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+CACHE_VERSION = 2
+
+
+@dataclass(frozen=True, eq=False)
+class Photo:
+    """One labelled photo after the face search. ``points`` (S, 2) semantic points and
+    ``landmarks`` (N, 2) in ``layout``, image pixels (None: no face found); ``found_by``: the
+    pass that found it (STILL_PASSES)."""
+
+    file: str
+    emotion: str
+    person: str
+    size: tuple[int, int]  # width, height
+    found_by: str | None
+    points: np.ndarray | None
+    landmarks: np.ndarray | None = None
+    layout: str = "ibug68"
+    yaw: float = float("nan")
+    pitch: float = float("nan")
+    roll: float = float("nan")
+
+
+def read_labels(data_dir: Path) -> list[dict[str, str]]:
+    path = Path(data_dir) / "labels.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no labels.csv (expected file,emotion,person)")
+    with path.open(newline="") as fh:
+        rows = [dict(r) for r in csv.DictReader(fh)]
+    missing = {"file", "emotion", "person"} - set(rows[0] if rows else {})
+    if missing:
+        raise ValueError(f"{path}: missing columns {sorted(missing)}")
+    return rows
+
+
+def default_cache_dir() -> Path:
+    override = os.environ.get("BUILDAFACE_FIT_CACHE")
+    if override:
+        return Path(override)
+    from platformdirs import user_cache_dir
+
+    return Path(user_cache_dir("buildaface")) / "fit"
+
+
+def _cache_key(data_dir: Path, rows: Sequence[dict[str, str]]) -> str:
+    from analysis.faces import StillSearch
+
+    h = hashlib.sha1()
+    h.update(json.dumps([CACHE_VERSION, asdict(StillSearch())]).encode())
+    h.update(str(Path(data_dir).resolve()).encode())
+    for r in rows:
+        p = Path(data_dir) / "images" / r["file"]
+        st = p.stat() if p.exists() else None
+        h.update(f"{r['file']}|{r['emotion']}|{r['person']}|{st and st.st_size}".encode())
+    return h.hexdigest()[:16]
+
+
+_WORKER: dict = {}
+
+
+def _search_one(path: str) -> tuple[str | None, list | None, tuple[int, int], tuple, str]:
+    from analysis.faces import DlibDetector, DlibLandmarker, find_face
+    from analysis.frames import load_image
+    from analysis.headpose import head_pose
+
+    if not _WORKER:
+        _WORKER["parts"] = (DlibDetector(), DlibLandmarker())
+    detector, landmarker = _WORKER["parts"]
+    image = load_image(path)
+    h, w = image.shape[:2]
+    face, found_by = find_face(image, detector, landmarker)
+    if face is None:
+        return None, None, (w, h), (np.nan, np.nan, np.nan), landmarker.layout
+    pose = head_pose(face.points, w, h)
+    lm = np.round(face.landmarks, 3).tolist()
+    return found_by, lm, (w, h), (pose.yaw, pose.pitch, pose.roll), face.layout
+
+
+def load_photos(data_dir: Path, workers: int = 2, cache_dir: Path | None = None) -> list[Photo]:
+    """Every labelled photo with its face search result, from the cache when it is current."""
+    data_dir = Path(data_dir)
+    rows = read_labels(data_dir)
+    cache_dir = cache_dir or default_cache_dir()
+    cache = cache_dir / f"photos-{_cache_key(data_dir, rows)}.json"
+    if cache.is_file():
+        stored = json.loads(cache.read_text())
+    else:
+        paths = [str(data_dir / "images" / r["file"]) for r in rows]
+        log.info("searching %d photos for faces (cached in %s)", len(paths), cache)
+        if workers > 1:
+            with ProcessPoolExecutor(workers) as ex:
+                results = list(ex.map(_search_one, paths, chunksize=16))
+        else:
+            results = [_search_one(p) for p in paths]
+        stored = [
+            {"found_by": fb, "landmarks": lm, "layout": lay, "size": list(size), "pose": list(pose)}
+            for fb, lm, size, pose, lay in results
+        ]
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        tmp = cache.with_suffix(".tmp")
+        tmp.write_text(json.dumps(stored))
+        tmp.replace(cache)
+    from analysis.layouts import semantic_points
+
+    photos = []
+    for r, s in zip(rows, stored, strict=True):
+        lm = None if s["landmarks"] is None else np.asarray(s["landmarks"], dtype=np.float64)
+        pts = None if lm is None else semantic_points(lm, s["layout"])
+        yaw, pitch, roll = (float("nan") if v is None else float(v) for v in s["pose"])
+        photos.append(
+            Photo(
+                r["file"],
+                r["emotion"],
+                r["person"],
+                tuple(s["size"]),
+                s["found_by"],
+                pts,
+                lm,
+                s["layout"],
+                yaw,
+                pitch,
+                roll,
+            )  # fmt: skip
+        )
+    return photos
+
+
+# --- examples -------------------------------------------------------------------------------
+EMOTION_PRESET = {
+    "happiness": "joy",
+    "neutral": "neutral",
+    "surprise": "surprise",
+    "sadness": "sadness",
+    "anger": "anger",
+    "disgust": "disgust",
+    "fear": "fear",
+}
+PRESETS = ("neutral", "joy", "sadness", "anger", "fear", "disgust", "surprise")
+SIX = ("joy", "neutral", "surprise", "sadness", "anger", "disgust")  # the benchmark's classes
+
+# Which descriptor entries each area's model reads (the area's own points and raw features,
+# plus the eyes for the brows: a brow is high or low relative to its eye).
+_BROW_PTS = ("brow_inner", "brow_mid", "brow_outer")
+_EYE_PTS = ("eye_top", "eye_bottom", "eye_inner", "eye_outer")
+_MOUTH_PTS = ("mouth_corner_R", "mouth_corner_L", "lip_top", "lip_bottom", "lip_inner_top",
+              "lip_inner_bottom", "chin", "nose_tip", "nose_base")  # fmt: skip
+
+
+def _pts(names) -> tuple[str, ...]:
+    out = []
+    for n in names:
+        sides = (
+            ("",) if n.endswith(("_R", "_L")) or not n.startswith(("brow", "eye")) else ("_R", "_L")
+        )
+        for side in sides:
+            out += [f"{n}{side}.x", f"{n}{side}.y"]
+    return tuple(out)
+
+
+def area_inputs() -> dict[str, tuple[str, ...]]:
+    from analysis.scoring import AREAS
+
+    raw = {a: tuple(f"raw.{f}" for f in names) for a, names in AREAS.items()}
+    return {
+        "brows": _pts(_BROW_PTS + _EYE_PTS) + raw["brows"] + raw["eyes"],
+        "eyes": _pts(_EYE_PTS + _BROW_PTS) + raw["eyes"] + raw["brows"],
+        "mouth": _pts(_MOUTH_PTS) + raw["mouth"],
+    }
+
+
+def preset_features() -> dict[str, np.ndarray]:
+    """Every preset's relative features (F,), the mean over the shipped characters (they agree
+    within a few hundredths of a range: each is relative to its own character's range)."""
+    import content
+    from analysis.avatar import AvatarFeatures
+
+    presets = {n: content.load_preset(n) for n in PRESETS}
+    per_char = []
+    for cid in content.shipped_ids():
+        av = AvatarFeatures(content.load_character(cid), presets)
+        per_char.append([av.target(presets[n]).relative for n in PRESETS])
+    mean = np.mean(np.array(per_char), axis=0)
+    return {n: mean[i] for i, n in enumerate(PRESETS)}
+
+
+@dataclass(frozen=True, eq=False)
+class Examples:
+    """Descriptor deltas (N, D) (descriptor - neutral), preset labels (N,), persons (N,) and
+    the index of the photo each example comes from (N,)."""
+
+    delta: np.ndarray
+    label: np.ndarray
+    person: np.ndarray
+    photo: np.ndarray
+
+
+def descriptors(photos: Sequence[Photo]) -> np.ndarray:
+    from analysis.fitted import descriptor
+
+    return np.array([descriptor(p.points) if p.points is not None else
+                     np.full(len(_descriptor_names()), np.nan) for p in photos])  # fmt: skip
+
+
+def _descriptor_names():
+    from analysis.fitted import DESCRIPTOR
+
+    return DESCRIPTOR
+
+
+def prior_examples(photos, desc, neutral, index) -> Examples:
+    idx = np.array([i for i in index if photos[i].points is not None], dtype=np.intp)
+    return Examples(
+        desc[idx] - neutral,
+        np.array([EMOTION_PRESET[photos[i].emotion] for i in idx]),
+        np.array([photos[i].person for i in idx]),
+        idx,
+    )
+
+
+def calibrated_examples(photos, desc, index, every_pair: bool = True) -> Examples:
+    """Each photo with a *different* neutral photo of the same person (all of them when
+    ``every_pair``, else the first by file name): pairs of two neutral photos are the negatives."""
+    index = [i for i in index if photos[i].points is not None]
+    neutrals: dict[str, list[int]] = {}
+    for i in sorted(index, key=lambda i: photos[i].file):
+        if photos[i].emotion == "neutral":
+            neutrals.setdefault(photos[i].person, []).append(i)
+    rows, labels, persons, src = [], [], [], []
+    for i in index:
+        others = [j for j in neutrals.get(photos[i].person, []) if j != i]
+        for j in others if every_pair else others[:1]:
+            rows.append(desc[i] - desc[j])
+            labels.append(EMOTION_PRESET[photos[i].emotion])
+            persons.append(photos[i].person)
+            src.append(i)
+    d = len(_descriptor_names())
+    return Examples(np.array(rows).reshape(-1, d), np.array(labels), np.array(persons),
+                    np.array(src, dtype=np.intp))  # fmt: skip
+
+
+def person_folds(persons: Sequence[str], k: int = 5) -> np.ndarray:
+    """Fold (0..k-1) of each example, no person in two folds; people are dealt largest first
+    to the emptiest fold so the folds have similar sizes."""
+    counts: dict[str, int] = {}
+    for p in persons:
+        counts[p] = counts.get(p, 0) + 1
+    load = np.zeros(k)
+    fold_of = {}
+    for p in sorted(counts, key=lambda p: (-counts[p], p)):
+        f = int(np.argmin(load))
+        fold_of[p] = f
+        load[f] += counts[p]
+    return np.array([fold_of[p] for p in persons], dtype=np.intp)
+
+
+# --- fitting ----------------------------------------------------------------------------------
+def _balanced_weights(labels: np.ndarray) -> np.ndarray:
+    """Each class weighs the same in total (the photos are 1/3 happy, 1/3 neutral)."""
+    names, inv, counts = np.unique(labels, return_inverse=True, return_counts=True)
+    return (len(labels) / (len(names) * counts))[inv]
+
+
+def fit_softmax(
+    x: np.ndarray, y: np.ndarray, classes: int, w: np.ndarray, lam: float
+) -> np.ndarray:
+    """Multinomial logistic regression, weighted, L2 ``lam`` on the weights (not the biases):
+    (d + 1, classes) with the biases in the last row."""
+    from scipy.optimize import minimize
+
+    n, d = x.shape
+    onehot = np.eye(classes)[y]
+    wsum = w.sum()
+
+    def loss(theta):
+        wb = theta.reshape(d + 1, classes)
+        logits = x @ wb[:d] + wb[d]
+        logits -= logits.max(axis=1, keepdims=True)
+        p = np.exp(logits)
+        p /= p.sum(axis=1, keepdims=True)
+        value = -(w * np.log(p[np.arange(n), y] + 1e-12)).sum() / wsum
+        value += 0.5 * lam * float((wb[:d] ** 2).sum())
+        g = w[:, None] * (p - onehot) / wsum
+        grad = np.vstack([x.T @ g + lam * wb[:d], g.sum(axis=0)])
+        return value, grad.ravel()
+
+    res = minimize(loss, np.zeros((d + 1) * classes), jac=True, method="L-BFGS-B",
+                   options={"maxiter": 1000})  # fmt: skip
+    return res.x.reshape(d + 1, classes)
+
+
+def basis_poses(presets: dict[str, np.ndarray]) -> tuple[list[str], np.ndarray]:
+    """The basis poses of the placement: every preset, and the mirror image of each one-sided
+    preset (disgust's sneer) as "NAME~mirror". (names, (K, F))."""
+    from analysis.features import MIRROR
+
+    names, rows = [], []
+    for n in PRESETS:
+        names.append(n)
+        rows.append(presets[n])
+        flipped = presets[n][list(MIRROR)]
+        if not np.allclose(flipped, presets[n], atol=0.05):
+            names.append(f"{n}~mirror")
+            rows.append(flipped)
+    return names, np.array(rows)
+
+
+def _mirror_label(label: str, names: Sequence[str]) -> str:
+    if label.endswith("~mirror"):
+        return label[: -len("~mirror")]
+    return f"{label}~mirror" if f"{label}~mirror" in names else label
+
+
+LAMBDA = 0.003  # the softmax's L2 penalty (chosen on training folds only: docs/analysis.md)
+
+
+def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAMBDA,
+                  per_area: bool = False) -> dict:  # fmt: skip
+    """A Placement's parameters fitted on examples: the spread, and a softmax over the basis
+    poses on the whole descriptor (``per_area``: one per area on the area's own descriptor),
+    each photo also mirrored (left and right alike), classes balanced."""
+    from analysis.features import FEATURES
+    from analysis.fitted import DESCRIPTOR_INDEX, mirror_descriptor
+    from analysis.scoring import AREAS
+
+    names, basis = basis_poses(presets)
+    delta = np.vstack([ex.delta, mirror_descriptor(ex.delta)])
+    labels = list(ex.label) + [_mirror_label(lab, names) for lab in ex.label]
+    y = np.array([names.index(lab) for lab in labels])
+    w = _balanced_weights(np.array([lab.split("~")[0] for lab in labels]))
+    spread = np.std(delta, axis=0)
+    spread = np.where(spread > 1e-6, spread, 1.0)
+    z = delta / spread
+    from analysis.fitted import DESCRIPTOR
+
+    groups = area_inputs() if per_area else {"face": DESCRIPTOR}
+    areas = []
+    for area, inputs in groups.items():
+        cols = [DESCRIPTOR_INDEX[n] for n in inputs]
+        feats = AREAS[area] if per_area else FEATURES
+        fidx = [FEATURES.index(f) for f in feats]
+        weights = fit_softmax(z[:, cols], y, len(names), w, lam)
+        areas.append({
+            "name": area, "inputs": list(inputs), "features": list(feats), "kind": "softmax",
+            "weights": np.round(weights, 5).tolist(), "basis": np.round(basis[:, fidx], 5).tolist(),
+            "basis_names": names,
+        })  # fmt: skip
+    return {"spread": np.round(spread, 6).tolist(), "areas": areas}
+
+
+def place(params: dict, delta: np.ndarray) -> np.ndarray:
+    from analysis.fitted import _placement
+
+    return _placement(params).place(delta)
+
+
+def out_of_fold(ex: Examples, presets, k: int = 5, **kw) -> np.ndarray:
+    """Placed features (N, F) of every example by a placement fitted without its person."""
+    fold = person_folds(ex.person, k)
+    placed = np.zeros((len(ex.label), len(presets[PRESETS[0]])))
+    for f in range(k):
+        tr = fold != f
+        params = fit_placement(_subset(ex, tr), presets, **kw)
+        placed[~tr] = place(params, ex.delta[~tr])
+    return placed
+
+
+def _subset(ex: Examples, mask) -> Examples:
+    return Examples(ex.delta[mask], ex.label[mask], ex.person[mask], ex.photo[mask])
+
+
+LEVELS = tuple(round(x, 2) for x in np.linspace(0.05, 0.95, 19))
+
+
+def fit_scoring(placed: np.ndarray, labels: np.ndarray, presets) -> dict:
+    """The meter's parameters from out-of-fold placements: per-feature weights (inverse
+    within-emotion variance of placed - preset, mean 1 in each area), areas alike, and the
+    half score: 90 % of real same-emotion photos are within it (so they score >= 50)."""
+    from analysis.features import FEATURES
+    from analysis.scoring import AREAS, area_rms
+
+    target = np.array([presets[lab] for lab in labels])
+    var = np.var(placed - target, axis=0)
+    w = 1.0 / np.maximum(var, 1e-3)
+    for names in AREAS.values():
+        idx = [FEATURES.index(n) for n in names]
+        w[idx] /= w[idx].mean()
+    rms = [max(area_rms(p - t, names, w) for names in AREAS.values())
+           for p, t in zip(placed, target, strict=True)]  # fmt: skip
+    half = float(np.quantile(rms, 0.9))
+    return {
+        "feature_weights": {f: round(float(v), 4) for f, v in zip(FEATURES, w, strict=True)},
+        "area_weights": dict.fromkeys(AREAS, 1.0),
+        "half_score": round(half, 4),
+        "active_base": 0.35,
+    }
+
+
+def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
+    """Every parameter of analysis/fitted_params.json (see docs/analysis.md)."""
+    from analysis.fitted import SCHEMA, FittedModel
+
+    presets = preset_features()
+    desc = descriptors(photos)
+    found = [i for i, p in enumerate(photos) if p.points is not None]
+    neutral = np.median(desc[[i for i in found if photos[i].emotion == "neutral"]], axis=0)
+    prior = prior_examples(photos, desc, neutral, found)
+    calib = calibrated_examples(photos, desc, found)
+    log.info("fitting on %d photos (%d calibrated pairs)", len(prior.label), len(calib.label))
+    placed_oof = out_of_fold(prior, presets, k)
+    params = {
+        "schema": SCHEMA,
+        "fitted_on": {
+            "photos": len(photos),
+            "faces": len(found),
+            "people": len({photos[i].person for i in found}),
+            "calibrated_pairs": len(calib.label),
+        },  # fmt: skip
+        "neutral": np.round(neutral, 6).tolist(),
+        "placements": {
+            "prior": fit_placement(prior, presets),
+            "calibrated": fit_placement(calib, presets),
+        },
+        "scoring": fit_scoring(placed_oof, prior.label, presets),
+        "presets": {n: np.round(v, 5).tolist() for n, v in presets.items()},
+        "distribution": {"levels": list(LEVELS), "same": [], "other": []},
+        "calm": {"limit": 0.0},
+    }
+    model = FittedModel(params)
+    same, other, calm = [], [], []
+    for p, lab in zip(placed_oof, prior.label, strict=True):
+        for name, s in model.match(p):
+            (same if name == lab else other).append(s.overall)
+            if lab == "neutral" and name == "neutral":
+                calm.append(s.overall)
+    params["distribution"]["same"] = [round(float(np.quantile(same, q)), 2) for q in LEVELS]
+    params["distribution"]["other"] = [round(float(np.quantile(other, q)), 2) for q in LEVELS]
+    params["calm"]["limit"] = round(float(np.quantile(calm, 0.1)), 2)
+    return params
+
+
+DEFAULT_OUT = Path(__file__).with_name("fitted_params.json")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+
+    parser = argparse.ArgumentParser(
+        prog="python -m analysis.fit", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument("data", type=Path, help="folder with labels.csv and images/")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the parameter file to write")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    photos = load_photos(args.data, args.workers)
+    params = fit_model(photos)
+    args.out.write_text(json.dumps(params, indent=1) + "\n")
+    log.info("wrote %s", args.out)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

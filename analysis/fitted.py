@@ -1,0 +1,257 @@
+"""The fitted human -> avatar correspondence (numpy only; parameters in fitted_params.json).
+
+A real face is *placed in the avatar's feature space*: from its semantic points we take a human
+descriptor (the face-frame coordinates of every semantic point and the 12 raw features,
+analysis.features), subtract a neutral (the fitted human neutral, or the child's own calibrated
+one) and standardize it by the fitted spread. Then, area by area (brows, eyes, mouth, as the
+meter's stars), a small model fitted on labelled photos (analysis/fit.py) turns that area's
+descriptor into the avatar's relative features of that area: a softmax over basis poses (the
+preset poses and mirror images of the one-sided ones) blended by their features, or a linear
+map. A child who smiles with calm brows lands on a joy mouth and neutral brows; any pose on
+screen is then scored by its distance to that placement (``FittedModel.score``), ``match`` is
+the nearest preset, and the same placement can drive the avatar live.
+
+``load_model()`` reads the committed parameter file once; ``FittedModel.from_params(dict)``
+builds one from a dict (the fitting and the tests)."""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from analysis.features import FEATURE_INDEX, FEATURES, MIRROR, face_frame, raw_features
+from analysis.layouts import SEMANTIC_INDEX
+from analysis.scoring import AREAS, Score, compare_weighted
+from engine.character import SEMANTIC_POINTS
+
+log = logging.getLogger(__name__)
+
+PARAMS_PATH = Path(__file__).with_name("fitted_params.json")
+SCHEMA = "buildaface.fitted-scoring/1"
+
+# The human descriptor: (x, y) of every semantic point in the face frame, then the raw features.
+DESCRIPTOR = tuple(f"{n}.{c}" for n in SEMANTIC_POINTS for c in "xy") + tuple(
+    f"raw.{f}" for f in FEATURES
+)
+DESCRIPTOR_INDEX = {name: i for i, name in enumerate(DESCRIPTOR)}
+_S = len(SEMANTIC_POINTS)
+# the descriptor's R <-> L partner (x coordinates change sign when mirrored: MIRROR_SIGN)
+_PMIRROR = [
+    SEMANTIC_INDEX[n[:-1] + ("L" if n.endswith("R") else "R")] if n[-2:] in ("_R", "_L") else i
+    for i, n in enumerate(SEMANTIC_POINTS)
+]
+DESCRIPTOR_MIRROR = np.array(
+    [2 * _PMIRROR[i // 2] + i % 2 for i in range(2 * _S)] + [2 * _S + m for m in MIRROR]
+)
+MIRROR_SIGN = np.array([-1.0 if i % 2 == 0 else 1.0 for i in range(2 * _S)] + [1.0] * len(FEATURES))
+
+
+def descriptor(points: np.ndarray, y_down: bool = True) -> np.ndarray:
+    """The human descriptor (D,) of semantic points (S, 2) (image pixels, y down by default)."""
+    q = face_frame(points, y_down)
+    return np.concatenate([q.reshape(-1), raw_features(points, y_down)])
+
+
+def mirror_descriptor(d: np.ndarray) -> np.ndarray:
+    """The descriptor of the mirror image of the face (D,) -> (D,)."""
+    d = np.asarray(d, dtype=np.float64)
+    return d[..., DESCRIPTOR_MIRROR] * MIRROR_SIGN
+
+
+@dataclass(frozen=True, eq=False)
+class AreaModel:
+    """One area's model: ``inputs`` descriptor indices; ``kind`` "softmax" (``weights``
+    (d + 1, K) logits over ``basis`` (K, F_area) avatar features) or "linear" (``weights``
+    (d + 1, F_area)); ``features`` the avatar features it gives (FEATURES names)."""
+
+    name: str
+    inputs: np.ndarray
+    features: tuple[str, ...]
+    kind: str
+    weights: np.ndarray
+    basis: np.ndarray | None = None
+    basis_names: tuple[str, ...] = ()
+
+    def probabilities(self, z: np.ndarray) -> np.ndarray:
+        """Softmax over the basis poses (..., K) from standardized descriptors (..., D)."""
+        x = z[..., self.inputs]
+        logits = x @ self.weights[:-1] + self.weights[-1]
+        logits = logits - logits.max(axis=-1, keepdims=True)
+        e = np.exp(logits)
+        return e / e.sum(axis=-1, keepdims=True)
+
+    def place(self, z: np.ndarray) -> np.ndarray:
+        """This area's avatar features (..., F_area)."""
+        if self.kind == "softmax":
+            return self.probabilities(z) @ self.basis
+        x = z[..., self.inputs]
+        return x @ self.weights[:-1] + self.weights[-1]
+
+
+@dataclass(frozen=True, eq=False)
+class Placement:
+    """A model for one kind of neutral ("prior": no calibration; "calibrated": the child's own
+    calm face): the areas' models over descriptors standardized by ``spread``."""
+
+    spread: np.ndarray
+    areas: tuple[AreaModel, ...]
+
+    def place(self, delta: np.ndarray) -> np.ndarray:
+        z = np.asarray(delta, dtype=np.float64) / self.spread
+        out = np.zeros(z.shape[:-1] + (len(FEATURES),))
+        for area in self.areas:
+            out[..., [FEATURE_INDEX[f] for f in area.features]] = area.place(z)
+        return out
+
+
+@dataclass(frozen=True)
+class CalmCheck:
+    """Is a "calm" face close enough to the fitted human neutral? ``score`` 0-100 against the
+    neutral pose (the same meter as everywhere), ``limit`` the fitted lowest acceptable score,
+    ``area`` the area furthest from calm (for a kind "relax your mouth"), ``hint`` its text."""
+
+    ok: bool
+    score: float
+    limit: float
+    area: str | None
+    hint: str | None
+
+
+@dataclass(frozen=True)
+class ScoreDistribution:
+    """Overall scores (0-100) of real photos against presets, out of fold: ``same`` the
+    quantiles (at ``levels``) of photos against the preset of their own emotion, ``other``
+    against the presets of the other emotions."""
+
+    levels: tuple[float, ...]
+    same: tuple[float, ...]
+    other: tuple[float, ...]
+
+    def fraction_same_reaching(self, threshold: float) -> float:
+        """About what fraction of real same-emotion pairs score at least ``threshold``."""
+        return float(1.0 - np.interp(threshold, self.same, self.levels))
+
+    def fraction_other_reaching(self, threshold: float) -> float:
+        return float(1.0 - np.interp(threshold, self.other, self.levels))
+
+    def threshold_for(self, fraction_same: float) -> float:
+        """The score that ``fraction_same`` of real same-emotion pairs reach."""
+        return float(np.interp(1.0 - fraction_same, self.levels, self.same))
+
+
+class FittedModel:
+    """The fitted scoring (see the module docstring). Build with ``load_model()``."""
+
+    def __init__(self, params: Mapping):
+        if params.get("schema") != SCHEMA:
+            raise ValueError(
+                f"not a fitted scoring parameter file (schema {params.get('schema')!r})"
+            )
+        self.params = params
+        self.neutral = np.asarray(params["neutral"], dtype=np.float64)
+        self.placements = {kind: _placement(p) for kind, p in params["placements"].items()}
+        s = params["scoring"]
+        self.feature_weights = np.array([s["feature_weights"][f] for f in FEATURES])
+        self.area_weights = dict(s["area_weights"])
+        self.half_score = float(s["half_score"])
+        self.active_base = float(s.get("active_base", 0.35))
+        d = params["distribution"]
+        self.distribution = ScoreDistribution(
+            tuple(d["levels"]), tuple(d["same"]), tuple(d["other"])
+        )
+        self.calm_limit = float(params["calm"]["limit"])
+        self.presets = {k: np.asarray(v, dtype=np.float64) for k, v in params["presets"].items()}
+        self.validity = params.get("validity", {})
+
+    @classmethod
+    def from_params(cls, params: Mapping) -> FittedModel:
+        return cls(params)
+
+    # --- placing a face -------------------------------------------------------------------
+    def place_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None) -> np.ndarray:
+        """Avatar relative features (F,) of a human descriptor (D,) (or (N, D) -> (N, F));
+        ``neutral`` the person's own neutral descriptor (a calibration), or None for the
+        fitted human neutral."""
+        d = np.asarray(d, dtype=np.float64)
+        if neutral is None:
+            return self.placements["prior"].place(d - self.neutral)
+        return self.placements["calibrated"].place(d - np.asarray(neutral, dtype=np.float64))
+
+    def place(self, points: np.ndarray, neutral: np.ndarray | None = None,
+              y_down: bool = True) -> np.ndarray:  # fmt: skip
+        """Avatar relative features (F,) of a face's semantic points (S, 2) (image pixels)."""
+        return self.place_descriptor(descriptor(points, y_down), neutral)
+
+    # --- scoring --------------------------------------------------------------------------
+    def score(self, placed: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Score:
+        """The meter: a placed face (F,) against a target's relative features (F,), with
+        the fitted per-feature weights and scale (analysis.scoring.compare_weighted)."""
+        return compare_weighted(
+            placed, target, mirrored, self.feature_weights, self.area_weights,
+            self.half_score, self.active_base,
+        )  # fmt: skip
+
+    def match(self, placed: np.ndarray, presets: Mapping[str, np.ndarray] | None = None,
+              mirrored: bool = False) -> list[tuple[str, Score]]:  # fmt: skip
+        """Presets (name -> relative features (F,); the fitted ones by default) ranked by the
+        meter, best first. A one-sided preset also counts in its mirror image (a sneer on the
+        other side is the same expression)."""
+        presets = self.presets if presets is None else presets
+        ranked = []
+        for name, rel in presets.items():
+            rel = np.asarray(rel, dtype=np.float64)
+            best = self.score(placed, rel, mirrored)
+            flipped = rel[list(MIRROR)]
+            if not np.allclose(flipped, rel):
+                best = max(best, self.score(placed, flipped, mirrored), key=lambda s: s.overall)
+            ranked.append((name, best))
+        return sorted(ranked, key=lambda item: -item[1].overall)
+
+    def calm_check(self, points: np.ndarray, y_down: bool = True) -> CalmCheck:
+        """Is this face (semantic points (S, 2)) calm enough to be the child's neutral?"""
+        placed = self.place(points, None, y_down)
+        s = self.score(placed, np.zeros(len(FEATURES)))
+        worst = min(s.areas, key=s.areas.get)
+        ok = s.overall >= self.calm_limit
+        return CalmCheck(ok, s.overall, self.calm_limit, None if ok else worst,
+                         None if ok or s.hint is None else s.hint.text)  # fmt: skip
+
+
+def _placement(p: Mapping) -> Placement:
+    areas = []
+    for a in p["areas"]:
+        inputs = np.array([DESCRIPTOR_INDEX[n] for n in a["inputs"]], dtype=np.intp)
+        basis = None if a.get("basis") is None else np.asarray(a["basis"], dtype=np.float64)
+        areas.append(
+            AreaModel(
+                a["name"],
+                inputs,
+                tuple(a["features"]),
+                a["kind"],
+                np.asarray(a["weights"], dtype=np.float64),
+                basis,
+                tuple(a.get("basis_names", ())),
+            )  # fmt: skip
+        )
+    return Placement(np.asarray(p["spread"], dtype=np.float64), tuple(areas))
+
+
+@cache
+def load_model(path: str | None = None) -> FittedModel:
+    """The fitted model from ``path`` (default: the committed analysis/fitted_params.json),
+    read once per process."""
+    p = Path(path) if path else PARAMS_PATH
+    try:
+        params = json.loads(p.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{p}: unreadable fitted scoring parameters ({exc})") from exc
+    return FittedModel(params)
+
+
+AREA_NAMES = tuple(AREAS)
