@@ -201,10 +201,11 @@ def find_face(
             more = search.second_scale if name == "padded_x2" and fine is None else 1.0
             img_frame, scale, pad = search.prepared(frame, more)
         img = cv2.cvtColor(img_frame, cv2.COLOR_BGR2GRAY)
+        given = img_frame if getattr(detector, "wants_colour", False) else img
         if name == "padded_x2" and fine is not None:
-            boxes = fine(img)
+            boxes = fine(given)
         else:
-            boxes = detector.detect(img)
+            boxes = detector.detect(given)
         if len(boxes) == 0:
             continue
         scores = getattr(detector, "last_scores", None)
@@ -216,7 +217,9 @@ def find_face(
         landmarks = landmarker.landmarks(img_frame, img, box) / scale - pad
         box = box / scale - pad
         points = semantic_points(landmarks, landmarker.layout)
-        return Face(box, landmarks, landmarker.layout, points, True, confidence), name
+        conf = getattr(landmarker, "last_confidence", None)
+        face = Face(box, landmarks, landmarker.layout, points, True, confidence, conf)
+        return face, name
     return None, None
 
 

@@ -159,27 +159,42 @@ class Neutral:
     values: np.ndarray
     scale: np.ndarray
     source: str = "prior"
+    # the person's neutral human descriptor (analysis.fitted.descriptor), which the fitted
+    # placement needs for a calibrated face; None: the fitted human neutral is used
+    descriptor: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in ("values", "scale"):
             a = np.array(getattr(self, name), dtype=np.float64).reshape(len(FEATURES))
             a.setflags(write=False)
             object.__setattr__(self, name, a)
+        if self.descriptor is not None:
+            d = np.array(self.descriptor, dtype=np.float64).reshape(-1)
+            d.setflags(write=False)
+            object.__setattr__(self, "descriptor", d)
 
     @classmethod
     def prior(cls) -> Neutral:
         return cls(HUMAN_NEUTRAL, HUMAN_RANGE, "prior")
 
     @classmethod
-    def from_raw(cls, raw: np.ndarray, source: str = "image") -> Neutral:
-        """A neutral from one neutral face's raw features, with the human range.
+    def from_raw(cls, raw: np.ndarray, source: str = "image", descriptor=None) -> Neutral:
+        """A neutral from one neutral face's raw features, with the human range (and, for
+        the fitted placement, the face's descriptor (D,) when known).
 
         Mouth opening and roundness keep a closed-mouth neutral (a relaxed face can have
         slightly parted lips, which must not count as negative opening later)."""
         values = np.array(raw, dtype=np.float64)
         for name in ("mouth_open", "mouth_roundness"):
             values[FEATURE_INDEX[name]] = min(values[FEATURE_INDEX[name]], 0.05)
-        return cls(values, HUMAN_RANGE, source)
+        return cls(values, HUMAN_RANGE, source, descriptor)
+
+    @classmethod
+    def from_descriptor(cls, descriptor: np.ndarray, source: str = "calibrated") -> Neutral:
+        """A neutral from a calm face's human descriptor (D,) (its last F entries are the raw
+        features), e.g. the median of a calibration's FrameResult.descriptor."""
+        d = np.asarray(descriptor, dtype=np.float64)
+        return cls.from_raw(d[-len(FEATURES) :], source, d)
 
     def relative(self, raw: np.ndarray) -> np.ndarray:
         return relative_features(raw, self.values, self.scale)
@@ -194,10 +209,13 @@ class Calibration:
             raise ValueError("a calibration needs at least one frame")
         self.frames = frames
         self._samples: list[np.ndarray] = []
+        self._descriptors: list[np.ndarray] = []
 
-    def add(self, raw: np.ndarray) -> None:
+    def add(self, raw: np.ndarray, descriptor: np.ndarray | None = None) -> None:
         if not self.done:
             self._samples.append(np.asarray(raw, dtype=np.float64))
+            if descriptor is not None:
+                self._descriptors.append(np.asarray(descriptor, dtype=np.float64))
 
     @property
     def progress(self) -> float:
@@ -210,7 +228,12 @@ class Calibration:
     def result(self) -> Neutral:
         if not self._samples:
             return Neutral.prior()
-        return Neutral.from_raw(np.median(np.stack(self._samples), axis=0), "calibrated")
+        descriptor = None
+        if len(self._descriptors) == len(self._samples):
+            descriptor = np.median(np.stack(self._descriptors), axis=0)
+        return Neutral.from_raw(
+            np.median(np.stack(self._samples), axis=0), "calibrated", descriptor
+        )
 
 
 def range_from_samples(

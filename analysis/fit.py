@@ -402,7 +402,9 @@ LEVELS = tuple(round(x, 2) for x in np.linspace(0.05, 0.95, 19))
 def fit_scoring(placed: np.ndarray, labels: np.ndarray, presets) -> dict:
     """The meter's parameters from out-of-fold placements: per-feature weights (inverse
     within-emotion variance of placed - preset, mean 1 in each area), areas alike, and the
-    half score: 90 % of real same-emotion photos are within it (so they score >= 50)."""
+    half score (the RMS difference that scores 50): the equal-error point between real photos
+    against their own emotion's preset and against the other presets (as many same-emotion
+    pairs are further than it as other pairs are closer)."""
     from analysis.features import FEATURES
     from analysis.scoring import AREAS, area_rms
 
@@ -412,9 +414,20 @@ def fit_scoring(placed: np.ndarray, labels: np.ndarray, presets) -> dict:
     for names in AREAS.values():
         idx = [FEATURES.index(n) for n in names]
         w[idx] /= w[idx].mean()
-    rms = [max(area_rms(p - t, names, w) for names in AREAS.values())
-           for p, t in zip(placed, target, strict=True)]  # fmt: skip
-    half = float(np.quantile(rms, 0.9))
+
+    def rms(p, t):
+        return float(np.sqrt(np.mean([area_rms(p - t, n, w) ** 2 for n in AREAS.values()])))
+
+    same, other = [], []
+    for p, lab in zip(placed, labels, strict=True):
+        for name in SIX:
+            (same if name == lab else other).append(rms(p, presets[name]))
+    same, other = np.sort(same), np.sort(other)
+    grid = np.linspace(0.05, 1.5, 291)
+    miss = np.searchsorted(same, grid, side="right")  # same pairs within t
+    false = np.searchsorted(other, grid, side="right")  # other pairs within t
+    gap = np.abs((1 - miss / len(same)) - false / len(other))
+    half = float(grid[int(np.argmin(gap))])
     return {
         "feature_weights": {f: round(float(v), 4) for f, v in zip(FEATURES, w, strict=True)},
         "area_weights": dict.fromkeys(AREAS, 1.0),

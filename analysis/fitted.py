@@ -103,7 +103,12 @@ class Placement:
     areas: tuple[AreaModel, ...]
 
     def place(self, delta: np.ndarray) -> np.ndarray:
+        """Avatar relative features (..., F) of descriptor deltas (..., D). Centred: a face
+        exactly at its neutral (delta 0) is placed exactly at the avatar's neutral (0)."""
         z = np.asarray(delta, dtype=np.float64) / self.spread
+        return self._place(z) - self._place(np.zeros(z.shape[-1]))
+
+    def _place(self, z: np.ndarray) -> np.ndarray:
         out = np.zeros(z.shape[:-1] + (len(FEATURES),))
         for area in self.areas:
             out[..., [FEATURE_INDEX[f] for f in area.features]] = area.place(z)

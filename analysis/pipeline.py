@@ -23,8 +23,9 @@ import numpy as np
 from analysis.avatar import Target
 from analysis.blend import DEFAULT_BLEND, blend
 from analysis.faces import Face, FaceTracker
-from analysis.features import Calibration, Neutral, as_dict, raw_features
+from analysis.features import FEATURES, Calibration, Neutral, as_dict
 from analysis.filters import OneEuroFilter
+from analysis.fitted import descriptor
 from analysis.frames import as_bgr
 from analysis.headpose import HeadPose, head_pose
 from analysis.layouts import point_confidence
@@ -83,6 +84,7 @@ class FrameResult:
     emotions: dict[str, float] | None = None
     score: Score | None = None
     calibration: float | None = None
+    descriptor: np.ndarray | None = None  # the human descriptor (D,) (analysis.fitted)
 
     @property
     def landmarks(self) -> np.ndarray | None:
@@ -125,7 +127,10 @@ class Analyzer:
       overall score with weight ``blend_weight`` (the sidecar's ``blend``, else DEFAULT_BLEND);
     - ``neutral``: the subject's Neutral (prior by default; ``start_calibration`` replaces it);
     - ``mirrored``: how the preview is shown, which decides how sides are paired (scoring);
-    - ``smoothing``: One Euro filtering of features and head pose over time (off for stills)."""
+    - ``smoothing``: One Euro filtering of features and head pose over time (off for stills);
+    - ``model``: the fitted scoring (analysis.fitted; the committed parameters by default):
+      ``FrameResult.relative`` is the face *placed in the avatar's feature space* and scores
+      use the fitted meter. ``model=False``: the unfitted features and ``compare``."""
 
     def __init__(
         self,
@@ -141,6 +146,7 @@ class Analyzer:
         fps_guess: float = 30.0,
         classify_every: int = 5,
         blend_weight: float | None = None,
+        model=None,
     ):
         self.tracker = tracker or FaceTracker()
         self.classifier = classifier
@@ -167,6 +173,7 @@ class Analyzer:
         self._emotions: dict[str, float] | None = None
         self._since_classify = 0
         self.classifications = 0  # how many times the classifier ran (benchmarks, tests)
+        self.model = _default_model() if model is None else (model or None)
 
     # --- settings -------------------------------------------------------------------------
     def set_target(self, target: Target | None) -> None:
@@ -203,7 +210,17 @@ class Analyzer:
         if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3:
             frame = as_bgr(frame)
         grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
-        face = self.tracker.update(frame, grey)
+        return self._analyze(frame, grey, self.tracker.update(frame, grey), t)
+
+    def process_still(self, frame: np.ndarray, t: float = 0.0) -> FrameResult:
+        """Analyze one still photo: the face is found by the still-photo search (padded,
+        scaled up, a finer pass: ``FaceTracker.find``), no tracking state is used."""
+        self._frames += 1
+        frame = as_bgr(frame)
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+        return self._analyze(frame, grey, self.tracker.find(frame), float(t))
+
+    def _analyze(self, frame, grey, face: Face | None, t: float) -> FrameResult:
         if face is None:
             self._feature_filter.reset()
             self._pose_filter.reset()
@@ -214,30 +231,41 @@ class Analyzer:
             return FrameResult(Gate.UNCLEAR, t, face, calibration=self._progress())
         h, w = grey.shape[:2]
         pose = head_pose(face.points, w, h)
-        raw = raw_features(face.points)
+        desc = descriptor(face.points)
         if self.smoothing:
-            raw = self._feature_filter(raw, t)
+            desc = self._feature_filter(desc, t)
             if all(np.isfinite((pose.yaw, pose.pitch, pose.roll))):
                 yaw, pitch, roll = self._pose_filter(np.array([pose.yaw, pose.pitch, pose.roll]), t)
                 pose = HeadPose(float(yaw), float(pitch), float(roll))
+        raw = desc[-len(FEATURES) :]  # the descriptor ends with the raw features
         if not self.limits.allows(pose):
             return FrameResult(Gate.LOOK_AT_CAMERA, t, face, pose, raw, None, None,
-                               calibration=self._progress())  # fmt: skip
+                               calibration=self._progress(), descriptor=desc)  # fmt: skip
         emotions = self._classify(frame, face)
         if self._calibration is not None:
-            self._calibration.add(raw)
+            self._calibration.add(raw, desc)
             if self._calibration.done:
                 self.neutral = self._calibration.result()
                 log.info("neutral calibrated from %d frames", self._calibration.frames)
                 self._calibration = None
-        relative = self.neutral.relative(raw)
+        if self.model is not None:
+            calibrated = self.neutral.source != "prior" and self.neutral.descriptor is not None
+            relative = self.model.place_descriptor(
+                desc, self.neutral.descriptor if calibrated else None
+            )
+        else:
+            relative = self.neutral.relative(raw)
         score = None
         if self.target is not None and self._calibration is None:
-            score = compare(relative, self.target.relative, self.mirrored)
+            if self.model is not None:
+                score = self.model.score(relative, self.target.relative, self.mirrored)
+            else:
+                score = compare(relative, self.target.relative, self.mirrored)
             if emotions is not None:
                 score = blend(score, getattr(self.target, "emotion", None),
                               self._emotion_probabilities(emotions), self.blend_weight)  # fmt: skip
-        return FrameResult(Gate.OK, t, face, pose, raw, relative, emotions, score, self._progress())
+        return FrameResult(Gate.OK, t, face, pose, raw, relative, emotions, score, self._progress(),
+                           desc)  # fmt: skip
 
     def _clear(self, face: Face) -> bool:
         """False when the layout lacks semantic points or a heatmap model's confidence is below
@@ -277,10 +305,22 @@ def analyze_image(
     target: Target | None = None,
     mirrored: bool = False,
 ) -> FrameResult:
-    """One still photo (BGR (H, W, 3) uint8): no smoothing, no tracking state kept."""
+    """One still photo (BGR (H, W, 3) uint8): no smoothing, no tracking state kept. The face
+    is found with the still-photo search (padded, scaled up: ``FaceTracker.find``)."""
     analyzer = Analyzer(tracker, classifier, neutral, mirrored, smoothing=False, target=target)
     analyzer.tracker.reset()
     try:
-        return analyzer.process(image, 0.0)
+        return analyzer.process_still(image)
     finally:
         analyzer.tracker.reset()
+
+
+def _default_model():
+    """The committed fitted scoring, or None (the unfitted features) when it cannot be read."""
+    from analysis.fitted import load_model
+
+    try:
+        return load_model()
+    except ValueError as exc:
+        log.warning("fitted scoring unavailable, using the unfitted features: %s", exc)
+        return None

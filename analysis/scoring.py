@@ -247,7 +247,9 @@ def compare_weighted(
     return Score(
         overall=float(overall),
         areas=areas,
-        hint=_hint(diff_face, target[list(MIRROR)] if mirrored else target, weights),
+        # the hint weighs features by how much each matters to a child (WEIGHTS), not by
+        # how reliably it is measured
+        hint=_hint(diff_face, target[list(MIRROR)] if mirrored else target),
         differences={f: float(d) for f, d in zip(FEATURES, diff_face, strict=True)},
     )
 

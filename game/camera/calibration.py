@@ -135,6 +135,7 @@ class CalibrationStep:
         self.refused_left = 0.0
         self.reason: str | None = None
         self._samples: list[np.ndarray] = []
+        self._descriptors: list[np.ndarray] = []  # the fitted placement's view of each sample
         self._window: deque = deque()
         self._last_t: float | None = None
 
@@ -180,6 +181,8 @@ class CalibrationStep:
         self.state = "hold"
         self.held += dt
         self._samples.append(self._window[-1][1])
+        if getattr(result, "descriptor", None) is not None:
+            self._descriptors.append(np.asarray(result.descriptor, np.float64))
         if self.held < self.hold_s:
             return False
         return self._finish()
@@ -188,6 +191,7 @@ class CalibrationStep:
         self.held = max(0.0, self.held - DRAIN_RATE * dt)
         if self.held == 0.0:
             self._samples.clear()
+            self._descriptors.clear()
 
     def _finish(self) -> bool:
         from analysis.features import Neutral
@@ -202,6 +206,7 @@ class CalibrationStep:
             self.refused_left = REFUSED_S
             self.held = 0.0
             self._samples.clear()
+            self._descriptors.clear()
             self.app.event_log.record(
                 "calibration_refused",
                 mode=self.mode,
@@ -210,7 +215,10 @@ class CalibrationStep:
             )
             self.app.sounds.play("soft")
             return False
-        neutral = Neutral.from_raw(candidate, "calibrated")
+        desc = None
+        if self._descriptors and len(self._descriptors) == len(self._samples):
+            desc = np.median(np.stack(self._descriptors), axis=0)
+        neutral = Neutral.from_raw(candidate, "calibrated", desc)
         self.neutral = neutral
         self.worker.control(lambda a: a.set_neutral(neutral))
         self.done = True

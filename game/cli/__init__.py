@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 
 from game import __version__
@@ -61,6 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     except (CommandError, ValueError, FileNotFoundError) as exc:
         print(f"buildaface {args.command}: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader went away (`buildaface analyze IMG --json | head`): stop quietly; stdout
+        # goes to /dev/null so the interpreter's final flush does not raise again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
     except OSError as exc:  # a folder, a full disk, a read-only place: one line, no traceback
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"buildaface {args.command}: {where}{exc.strerror or exc}", file=sys.stderr)

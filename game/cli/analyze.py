@@ -103,7 +103,7 @@ def _neutral(path, tracker):
     _, result = _face_result(path, tracker)
     if result.gate is Gate.NO_FACE:
         raise CommandError(f"{path}: no face found in the neutral photo")
-    return Neutral.from_raw(result.raw, "image")
+    return Neutral.from_raw(result.raw, "image", result.descriptor)
 
 
 def _preset_names(content) -> list[str]:
@@ -279,11 +279,7 @@ def run_score(args: argparse.Namespace) -> int:
     pose = _load_pose(args.pose, presets)
     target = avatar.target(pose, args.pose)
     _, result = _face_result(args.image, tracker, classifier, neutral, target, args.mirrored)
-    _require_face(result, args.image)
-    if result.score is None:
-        from game.cli import CommandError
-
-        raise CommandError(f"{args.image}: {result.gate.message.lower()} (the head is turned)")
+    _require_scorable(result, args.image)
     s = result.score
     if args.json:
         print(json.dumps({"image": args.image, "character": args.character, "pose": args.pose,
@@ -323,18 +319,37 @@ def _blended(score, target, classifier, emotions):
     return blend(score, target.emotion, classifier.emotion_probabilities(emotions), weight)
 
 
+def _require_scorable(result, path) -> None:
+    """No face, or a face the gate refuses (turned head, unclear points): a clear error."""
+    from analysis.pipeline import Gate
+    from game.cli import CommandError
+
+    _require_face(result, path)
+    if result.gate is not Gate.OK or result.relative is None:
+        raise CommandError(f"{path}: {result.gate.message.lower()} (the head is turned)")
+
+
 def run_match(args: argparse.Namespace) -> int:
+    from analysis.pipeline import _default_model
     from analysis.scoring import compare
 
     tracker, classifier, reports = _models(args)
     neutral = _neutral(args.neutral, tracker)
     _, presets, avatar = _character_and_presets(args.character)
     _, result = _face_result(args.image, tracker, classifier, neutral)
-    _require_face(result, args.image)
+    _require_scorable(result, args.image)
     targets = {name: avatar.target(pose, name) for name, pose in presets.items()}
+    model = _default_model()
+    if model is not None:  # the fitted meter; a one-sided preset counts on either side
+        rels = {name: t.relative for name, t in targets.items()}
+        scores = dict(model.match(result.relative, rels, args.mirrored))
+    else:
+        scores = {
+            n: compare(result.relative, t.relative, args.mirrored) for n, t in targets.items()
+        }
     ranked = sorted(
-        ((name, _blended(compare(result.relative, t.relative, args.mirrored), t, classifier,
-                         result.emotions)) for name, t in targets.items()),
+        ((name, _blended(scores[name], t, classifier, result.emotions))
+         for name, t in targets.items()),
         key=lambda item: -item[1].overall,
     )  # fmt: skip
     if args.json:

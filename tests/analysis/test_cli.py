@@ -100,12 +100,14 @@ def test_score_against_a_preset_and_a_pose_file(shipped_presets, astronaut_png, 
     save_pose(path, shipped_presets.load_preset("joy"))
     assert main([*args, "--pose", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["overall"] == pytest.approx(joy["overall"])
-    # the same photo as its own neutral matches the neutral pose (all but her parted lips: a
-    # neutral keeps a closed mouth, so her open smile still counts as a little opening)
+    # the same photo as its own neutral is placed exactly on the neutral pose (the fitted
+    # placement is centred on the person's neutral), and no longer on joy
     assert main([*args, "--pose", "neutral", "--neutral", str(astronaut_png)]) == 0
     calm = json.loads(capsys.readouterr().out)
-    assert 90 < calm["overall"] < 100 and calm["neutral"] == "image"
-    assert calm["areas"]["brows"] == 100 and calm["areas"]["eyes"] == 100
+    assert calm["overall"] == 100 and calm["neutral"] == "image"
+    assert set(calm["areas"].values()) == {100}
+    assert main([*args, "--pose", "joy", "--neutral", str(astronaut_png)]) == 0
+    assert json.loads(capsys.readouterr().out)["overall"] < joy["overall"] - 15
     assert main([*args, "--pose", "no-such-pose"]) == 2
     assert "neither a pose file nor a preset" in capsys.readouterr().err
     assert (

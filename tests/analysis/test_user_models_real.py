@@ -26,7 +26,7 @@ pytestmark = pytest.mark.skipif(
     reason=f"the real models ({models_dir()}) or labelled photos ({faces_dir()}) are absent",
 )
 
-SMILING = "Alexander_Downer_0003.jpg"  # a broad smile that geometry alone ranks neutral first
+SMILING = "Alexander_Downer_0003.jpg"  # a broad smile (the unfitted geometry ranked it neutral)
 # dlib's ibug68 indices of the semantic points (what buildaface uses of the landmarks)
 SEMANTIC_IBUG = sorted({i for idx in get_layout("ibug68").matrix for i in np.flatnonzero(idx)})
 
@@ -57,8 +57,8 @@ def test_the_classifier_moves_match_towards_joy_on_a_smiling_photo(models, capsy
     without = _match(capsys)
     with_ = _match(capsys, "--model", str(models["fer"]))
     rank = [[e["pose"] for e in out["ranking"]] for out in (without, with_)]
-    assert rank[0][0] == "neutral" and rank[0].index("joy") == 1  # geometry alone
-    assert rank[1][0] == "joy"  # the classifier's happiness moved joy to the top
+    assert rank[0].index("joy") <= 1  # geometry alone: joy first or second
+    assert rank[1][0] == "joy"  # with the classifier's happiness, joy is on top
     assert with_["emotions"]["happiness"] > 0.9
     joy = next(e for e in with_["ranking"] if e["pose"] == "joy")
     joy0 = next(e for e in without["ranking"] if e["pose"] == "joy")
@@ -79,7 +79,10 @@ def test_score_reports_the_blend_against_a_preset(models, capsys):
     assert main([*args, "--model", str(models["fer"])]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["target_emotion"] == "joy" and out["blend"]["geometry"] == alone["overall"]
-    assert out["overall"] > alone["overall"] + 10
+    # the blend's formula, with the classifier sure of happiness it only raises the score
+    b = out["blend"]
+    assert out["overall"] == pytest.approx(0.6 * b["geometry"] + 40 * b["probability"], abs=0.02)
+    assert b["probability"] > 0.9 and out["overall"] > alone["overall"]
 
 
 def test_without_a_sidecar_fer_is_read_as_probabilities_and_says_so(models, tmp_path):
