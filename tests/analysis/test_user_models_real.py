@@ -81,7 +81,9 @@ def test_score_reports_the_blend_against_a_preset(models, capsys):
     assert out["target_emotion"] == "joy" and out["blend"]["geometry"] == alone["overall"]
     # the blend's formula, with the classifier sure of happiness it only raises the score
     b = out["blend"]
-    assert out["overall"] == pytest.approx(0.6 * b["geometry"] + 40 * b["probability"], abs=0.02)
+    w = b["weight"]
+    expected = (1 - w) * b["geometry"] + 100 * w * b["probability"]
+    assert out["overall"] == pytest.approx(expected, abs=0.02)
     assert b["probability"] > 0.9 and out["overall"] > alone["overall"]
 
 
