@@ -169,6 +169,14 @@ PLANTS = (
         ("tests/content/test_import.py",),
     ),
     Plant(
+        "static-parts-weighted",
+        "auto weights: the static parts (eyeballs, teeth, hair) keep their distance weights",
+        "engine/weights.py",
+        "    dense[static] = 0.0\n",
+        "",
+        ("tests/engine/test_weights_parts.py", "tests/content/test_import.py"),
+    ),
+    Plant(
         "import-parts-from-cwd",
         "a setup's relative parts path resolved against the current folder",
         "content/importer.py",
