@@ -25,7 +25,15 @@ from game.scenes.face_editor import FaceEditor
 from game.widgets import theme
 from game.widgets.base import Card
 from game.widgets.icons import icon
-from game.widgets.sketch_panel import POINT_HIT, SketchPanel
+from game.widgets.sketch_panel import (
+    GRAB_CANVAS,
+    GRAB_NOW,
+    HOLD_S,
+    POINT_HIT,
+    POINT_RADIUS,
+    STILL_PX,
+    SketchPanel,
+)
 from game.widgets.slider import Slider
 from game.widgets.timeline_strip import DURATION_RANGE, KeyEntry, TimelineStrip
 
@@ -36,6 +44,7 @@ EASE_CYCLE = ("cosine", "linear", "catmull-rom")
 EASE_ICON = {"cosine": "ease_smooth", "linear": "ease_linear", "catmull-rom": "ease_smooth"}
 THUMB = 112
 FACE_PREVIEW_EVERY = 4  # updates between live previews of a stroke drawn on the face
+EDGE_MARGIN = 0.25  # strokes and point drags may reach a quarter canvas past its edges
 
 
 class BuildAFaceScene(UIScene):
@@ -614,19 +623,55 @@ class BuildAFaceScene(UIScene):
             self._sync_widgets()
 
     def _edit_point_at(self, x: float, y: float):
+        """(region, index, distance px) of the edit point dot nearest (x, y) within POINT_HIT,
+        or None. A point of the canvas under the finger wins over a nearer one of the canvas
+        next door (the lip canvases touch) unless that one is under the finger itself."""
+        under = self.editor.rig.region_at(*self.panel.to_panel(x, y))
         best, best_d = None, float(POINT_HIT)
-        for region in self.editor.pose.curves:
-            canvas = self.editor.rig.region(region).canvas
-            try:
-                points = self.editor.canvas_points(region)
-            except ValueError:
-                continue
-            pts = self.panel.canvas_points_px(canvas, points)
+        for region, pts in self.panel.point_spots(self.editor.rig, self.editor.pose).items():
             d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
             i = int(np.argmin(d))
-            if d[i] < best_d:
-                best, best_d = (region, i), float(d[i])
+            cost = float(d[i]) + (POINT_RADIUS if under and region != under else 0.0)
+            if cost < best_d:
+                best, best_d = (region, i, float(d[i])), cost
         return best
+
+    def _grab_now(self, hit, region_under) -> bool:
+        """Grab at once (on the dot, or a touch off every canvas) or wait for a hold."""
+        name, _, dist = hit
+        h = self.panel.canvas_px(self.editor.rig.region(name).canvas).h
+        return region_under is None or dist <= min(GRAB_NOW, GRAB_CANVAS * h)
+
+    def _start_edit(self, pid, region: str, index: int, at) -> None:
+        origin = self.editor.canvas_points(region)[index]
+        self.roles[pid] = {
+            "role": "edit",
+            "region": region,
+            "index": index,
+            "moved": False,
+            "point": None,
+            "anchor": at,  # the finger moves the point by its own motion: no jump
+            "origin": np.asarray(origin, np.float64),
+        }
+        self.hot = region
+
+    def _clamped_sample(self, region: str, x: float, y: float):
+        """A stroke sample at (x, y) px, clamped to the region's canvas with the margin edit
+        point drags have (a quarter canvas each side): a pointer far outside the window never
+        reaches the stroke. Returns (panel-normalized xy, window px)."""
+        canvas = self.editor.rig.region(region).canvas
+        c = np.clip(self.panel.px_to_canvas(canvas, x, y), -EDGE_MARGIN, 1 + EDGE_MARGIN)
+        xy = canvas.denormalize(c[None])[0]
+        px = self.panel.to_px(xy[None])[0]
+        return (float(xy[0]), float(xy[1])), (float(px[0]), float(px[1]))
+
+    def _start_stroke(self, pid, region: str, samples, px) -> bool:
+        if any(r["role"] == "stroke" for r in self.roles.values()):
+            return False
+        self.roles[pid] = {"role": "stroke", "region": region, "samples": samples, "px": px}
+        self.hot = region
+        self.app.sounds.play("draw")
+        return True
 
     def _region_at(self, x, y, margin: float = 0.0) -> str | None:
         """The canvas under (x, y); with ``margin`` px, the nearest canvas that close (a small
@@ -656,27 +701,25 @@ class BuildAFaceScene(UIScene):
                 self._erase_at(ev.x, ev.y)
                 return
             hit = self._edit_point_at(ev.x, ev.y)
-            if hit is not None:
-                self.roles[ev.id] = {
-                    "role": "edit",
-                    "region": hit[0],
-                    "index": hit[1],
-                    "moved": False,
-                    "point": None,
-                }
-                self.hot = hit[0]
-                return
             region = self._region_at(ev.x, ev.y, margin=self.px(24))
-            if region is None or any(r["role"] == "stroke" for r in self.roles.values()):
+            if hit is not None and self._grab_now(hit, region):
+                self._start_edit(ev.id, hit[0], hit[1], (ev.x, ev.y))
                 return
-            self.roles[ev.id] = {
-                "role": "stroke",
-                "region": region,
-                "samples": [(*self.panel.to_panel(ev.x, ev.y), ev.t)],
-                "px": [(ev.x, ev.y)],
-            }
-            self.hot = region
-            self.app.sounds.play("draw")
+            if region is None:
+                return
+            xy, px = self._clamped_sample(region, ev.x, ev.y)
+            if hit is not None:  # near a point: a hold grabs it, a move draws a new stroke
+                self.roles[ev.id] = {
+                    "role": "pending",
+                    "hit": hit[:2],
+                    "region": region,
+                    "start": (ev.x, ev.y),
+                    "age": 0.0,
+                    "samples": [(*xy, ev.t)],
+                    "px": [px],
+                }
+                return
+            self._start_stroke(ev.id, region, [(*xy, ev.t)], [px])
             return
         if self.avatar_rect.collidepoint(ev.x, ev.y):
             on_avatar = [p for p, r in self.roles.items() if r.get("avatar")]
@@ -721,16 +764,27 @@ class BuildAFaceScene(UIScene):
                 self.hot = self._region_at(ev.x, ev.y)
             return
         kind = role["role"]
+        if kind == "pending":
+            xy, px = self._clamped_sample(role["region"], ev.x, ev.y)
+            role["samples"].append((*xy, ev.t))
+            role["px"].append(px)
+            if np.hypot(ev.x - role["start"][0], ev.y - role["start"][1]) > STILL_PX:
+                self.roles.pop(ev.id)  # it moved before the hold: a new stroke
+                if self._start_stroke(ev.id, role["region"], role["samples"], role["px"]):
+                    self._stroke_dirty = True
+            return
         if kind == "stroke":
-            xy = self.panel.to_panel(ev.x, ev.y)
-            if np.hypot(*(np.subtract((ev.x, ev.y), role["px"][-1]))) >= 1.0:
+            xy, px = self._clamped_sample(role["region"], ev.x, ev.y)
+            if np.hypot(*(np.subtract(px, role["px"][-1]))) >= 1.0:
                 role["samples"].append((*xy, ev.t))
-                role["px"].append((ev.x, ev.y))
+                role["px"].append(px)
                 self._stroke_dirty = True
         elif kind == "edit":
             canvas = self.editor.rig.region(role["region"]).canvas
-            p = self.panel.px_to_canvas(canvas, ev.x, ev.y)
-            p = np.clip(p, -0.25, 1.25)
+            moved = self.panel.px_to_canvas(canvas, ev.x, ev.y) - self.panel.px_to_canvas(
+                canvas, *role["anchor"]
+            )
+            p = np.clip(role["origin"] + moved, -EDGE_MARGIN, 1 + EDGE_MARGIN)
             role["point"], role["moved"] = p, True
             self.editor.preview(self.editor.moved_point_pose(role["region"], role["index"], p))
         elif kind == "erase":
@@ -743,7 +797,11 @@ class BuildAFaceScene(UIScene):
             if role.get("tap") and np.hypot(ev.x - role["start"][0], ev.y - role["start"][1]) > 10:
                 role["tap"] = False
         elif kind == "face":
-            local = (ev.x - self.avatar_rect.x, ev.y - self.avatar_rect.y)
+            ar = self.avatar_rect
+            local = (
+                min(max(ev.x, ar.left), ar.right) - ar.x,
+                min(max(ev.y, ar.top), ar.bottom) - ar.y,
+            )
             if np.hypot(*(np.subtract(local, role["px"][-1]))) >= 1.0:
                 role["px"].append(local)
                 role["dirty"] = True
@@ -754,6 +812,9 @@ class BuildAFaceScene(UIScene):
             return
         kind = role["role"]
         cancelled = ev.kind == CANCEL
+        if kind == "pending":  # a quick still tap next to a point: it just picks the region
+            self.selected = role["hit"][0]
+            return
         if kind == "stroke":
             self.hot = None
             self._stroke_dirty = False
@@ -820,6 +881,11 @@ class BuildAFaceScene(UIScene):
     def update(self, dt: float) -> None:
         super().update(dt)
         self.view.update(dt)
+        for pid, role in list(self.roles.items()):
+            if role["role"] == "pending":
+                role["age"] += dt
+                if role["age"] >= HOLD_S:  # held still: grab the point
+                    self._start_edit(pid, *role["hit"], role["start"])
         if self._stroke_dirty:  # the region follows the stroke live
             self._stroke_dirty = False
             for role in self.roles.values():

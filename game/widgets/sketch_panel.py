@@ -17,7 +17,40 @@ from game.widgets import theme
 log = logging.getLogger(__name__)
 
 POINT_RADIUS = 15  # drawn
-POINT_HIT = 34  # grab distance: a 68 px target
+POINT_HIT = 34  # the farthest a held touch may be from a point and still grab it
+# A touch grabs an edit point at once only on the dot itself (at most GRAB_NOW px away, and
+# never more than GRAB_CANVAS of its canvas' height: the lip canvases are ~50 px tall);
+# within POINT_HIT it grabs it when it stays still (STILL_PX) for HOLD_S (tap-and-hold);
+# any other touch is a new stroke. Dots closer than FAN_GAP are drawn (and grabbed) fanned out.
+GRAB_NOW = POINT_RADIUS + 3
+GRAB_CANVAS = 0.4
+HOLD_S = 0.3
+STILL_PX = 8
+FAN_GAP = 2 * POINT_RADIUS + 4
+
+
+def fan_out(points, gap: float = FAN_GAP, steps: int = 12) -> np.ndarray:
+    """Spots (n, 2) for dots at ``points`` (n, 2) px: any two closer than ``gap`` are pushed
+    apart along the line between them (sideways, in index order, when they coincide), so each
+    dot can be seen and grabbed. Points already far enough apart stay exactly where they are."""
+    p = np.array(points, np.float64).reshape(-1, 2)
+    n = len(p)
+    for _ in range(steps):
+        moved = False
+        for i in range(n):
+            for j in range(i + 1, n):
+                d = p[j] - p[i]
+                dist = float(np.hypot(*d))
+                if dist >= gap - 1e-6:
+                    continue
+                u = d / dist if dist > 1e-6 else np.array([1.0, 0.0])
+                push = (gap - dist) / 2 * u
+                p[i] -= push
+                p[j] += push
+                moved = True
+        if not moved:
+            break
+    return p
 
 
 def fallback_face(size: tuple[int, int]) -> pygame.Surface:
@@ -67,6 +100,35 @@ class SketchPanel:
 
     def px_to_canvas(self, canvas, x, y) -> np.ndarray:
         return canvas.normalize(np.array([self.to_panel(x, y)]))[0]
+
+    def point_spots(self, rig, pose) -> dict[str, np.ndarray]:
+        """Region → its edit points' dots in window pixels (m, 2), fanned out (fan_out) over
+        the whole panel, as drawn and as grabbed."""
+        from engine.solve import as_kind
+
+        names, chunks = [], []
+        for region in rig.regions:
+            curve = pose.curves.get(region.name)
+            if curve is None:
+                continue
+            try:
+                pts = (
+                    curve.points
+                    if curve.kind == "canvas"
+                    else as_kind(rig, region.name, curve, "canvas", pose).points
+                )
+            except Exception:  # a curve that cannot be shown on the panel is just not drawn
+                continue
+            names.append(region.name)
+            chunks.append(self.canvas_points_px(region.canvas, pts))
+        if not chunks:
+            return {}
+        spots = fan_out(np.vstack(chunks))
+        out, k = {}, 0
+        for name, c in zip(names, chunks, strict=True):
+            out[name] = spots[k : k + len(c)]
+            k += len(c)
+        return out
 
     # --- drawing -----------------------------------------------------------------------------
     def background(self) -> pygame.Surface:
@@ -140,6 +202,8 @@ class SketchPanel:
         surface.blit(self.base(rig, hot), r.topleft)
         from engine.solve import as_kind
 
+        spots = self.point_spots(rig, pose) if show_points else {}
+
         for region in rig.regions:
             curve = pose.curves.get(region.name)
             if curve is None or region.name == (live or ""):
@@ -161,6 +225,7 @@ class SketchPanel:
                 eraser=eraser,
                 faint=not show_points,
                 drag_index=dragging[1] if dragging and dragging[0] == region.name else None,
+                spots=spots.get(region.name),
             )
         if live_px is not None and len(live_px) >= 2:
             theme.thick_polyline(surface, (*theme.INK_SOFT, 255), live_px, 4)
@@ -179,6 +244,7 @@ class SketchPanel:
         faint=False,
         eraser=False,
         drag_index=None,
+        spots=None,
     ) -> None:
         try:
             smooth = Curve(pts).sample(48)
@@ -197,7 +263,8 @@ class SketchPanel:
             theme.thick_polyline(surface, color, line, width)
         if faint:
             return
-        for i, (x, y) in enumerate(self.canvas_points_px(canvas, pts)):
+        dots = self.canvas_points_px(canvas, pts) if spots is None else spots
+        for i, (x, y) in enumerate(dots):
             rad = POINT_RADIUS + (4 if i == drag_index else 0)
             theme.circle(surface, (x, y + 2), rad, (0, 0, 0, 35))
             theme.circle(

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from engine.pose import Pose
 from game import input as gi
@@ -337,3 +338,183 @@ def test_eyes_stay_inside_the_head_at_every_allowed_angle(face):
                 outside = hull.find_simplex(p[eyes]) < 0
                 assert not outside.any(), (cid, yaw, pitch, int(outside.sum()))
     view.yaw, view.pitch = 0.0, 0.0
+
+
+# --- stroke intent: a scripted "novice" stroke set -----------------------------------------
+
+
+@pytest.fixture
+def leo(make_app):
+    """Build-a-Face with the real shipped characters (Leo first)."""
+    from game.app import CharacterProvider
+    from game.scenes.build_a_face import BuildAFaceScene
+
+    app = make_app(provider=CharacterProvider())
+    app.state["character"] = "boy"
+    scene = app.push(BuildAFaceScene(app))
+    app.step(1 / 60)
+    assert scene.editor.character.id == "boy"
+    return app, scene
+
+
+def _u(rect, top, bottom, n=24, x0=0.06, x1=0.94):
+    """A U across ``rect`` (pygame.Rect): from ``top`` (fraction of its height) at both ends
+    down to ``bottom`` in the middle; fractions may pass the rect's edges."""
+    pts = []
+    for i in range(n):
+        u = i / (n - 1)
+        bend = (2 * u - 1) ** 2
+        pts.append(
+            (
+                rect.x + rect.w * (x0 + (x1 - x0) * u),
+                rect.y + rect.h * (bottom + (top - bottom) * bend),
+            )
+        )
+    return pts
+
+
+def _semantic(scene):
+    return scene.editor.character.semantic_points(scene.editor.joints)
+
+
+def _opening(s):
+    return float(s["lip_inner_top"][1] - s["lip_inner_bottom"][1])
+
+
+def _corner_lift(s):
+    """How much higher the mouth corners are than the lips' middle (a smile > 0)."""
+    mid = (s["lip_inner_top"][1] + s["lip_inner_bottom"][1]) / 2
+    return float((s["mouth_corner_R"][1] + s["mouth_corner_L"][1]) / 2 - mid)
+
+
+def _canvas(scene, region):
+    return scene.panel.canvas_px(scene.editor.rig.region(region).canvas)
+
+
+def test_novice_big_u_across_both_lips_is_a_smile(leo):
+    app, scene = leo
+    s0 = _semantic(scene)
+    up, lo = _canvas(scene, "mouth_upper"), _canvas(scene, "mouth_lower")
+    # from the top corners of the upper lip's canvas down through the lower lip's and back
+    span = (lo.bottom - up.top) / up.h
+    drag(app, _u(up, 0.15, span * 0.85))
+    s1 = _semantic(scene)
+    assert set(scene.editor.pose.curves) == {"mouth_upper"}
+    assert _corner_lift(s1) > _corner_lift(s0) + 0.03  # the corners go up: a smile
+    assert _opening(s1) >= -1e-6  # and the lips never cross
+
+
+def test_novice_careful_lower_lip_u_opens_the_mouth(leo):
+    """A careful U drawn inside the lower lip's canvas (not touching its edges) opens the
+    mouth (the lower lip goes down), about in proportion to how deep it is
+    drawn: known limit, d is symmetric (eq. 3.3), so a U to 80 % of the canvas opens ~60 % of
+    one to the very bottom (docs/game.md)."""
+    app, scene = leo
+    s0 = _semantic(scene)
+    lo = _canvas(scene, "mouth_lower")
+    drag(app, _u(lo, 0.25, 0.8, x0=0.12, x1=0.88))
+    s1 = _semantic(scene)
+    careful = _opening(s1)
+    assert s1["lip_inner_bottom"][1] < s0["lip_inner_bottom"][1] - 0.04
+    tap_button(app, scene, "reset")
+    drag(app, _u(lo, 0.1, 1.0, x0=0.02, x1=0.98))
+    full = _opening(_semantic(scene))
+    assert careful > 0.045 and careful > 0.5 * full, (careful, full)
+
+
+def test_novice_frown_and_raised_brows(leo):
+    app, scene = leo
+    s0 = _semantic(scene)
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "frown"))
+    s1 = _semantic(scene)
+    assert _corner_lift(s1) < _corner_lift(s0) - 0.02
+    for side in "RL":
+        drag(app, canvas_stroke_points(scene, f"brow_{side}", "raise"))
+    s2 = _semantic(scene)
+    for side in "RL":
+        for k in ("inner", "mid", "outer"):
+            assert s2[f"brow_{k}_{side}"][1] > s0[f"brow_{k}_{side}"][1] + 0.02, (side, k)
+
+
+def test_novice_redo_near_an_edit_point_is_a_new_stroke(leo):
+    """A child redrawing the mouth starts right next to an old edit point: the new stroke
+    replaces the curve; the point is not grabbed (no garbled mouth)."""
+    app, scene = leo
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    smile = _corner_lift(_semantic(scene))
+    points = scene.panel.point_spots(scene.editor.rig, scene.editor.pose)["mouth_upper"]
+    frown = canvas_stroke_points(scene, "mouth_upper", "frown")
+    # start 20 px beside the first edit point (inside the old 34 px grab circle)
+    start = (points[0][0] + 20, points[0][1])
+    drag(app, [start, *frown])
+    assert app.event_log.count("curve_created") == 2
+    assert app.event_log.count("curve_modified") == 0
+    assert _corner_lift(_semantic(scene)) < smile - 0.03
+
+
+def test_a_held_touch_grabs_and_the_point_follows_the_finger(leo):
+    app, scene = leo
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    before = scene.editor.pose.curves["mouth_upper"].points.copy()
+    x, y = scene.panel.point_spots(scene.editor.rig, scene.editor.pose)["mouth_upper"][2]
+    # 24 px above the dot (off it, inside the hold radius), held still, then 30 px down
+    app.step(DT, [gi.mouse_down(x, y - 24)])
+    for _ in range(int(0.4 / DT)):
+        app.step(DT, [])
+    for k in range(1, 7):
+        app.step(DT, [gi.mouse_move(x, y - 24 + 5 * k, buttons=(1, 0, 0))])
+    app.step(DT, [gi.mouse_up(x, y + 6)])
+    after = scene.editor.pose.curves["mouth_upper"].points
+    assert app.event_log.count("curve_modified") == 1, np.round(after - before, 3)
+    assert np.abs(np.delete(after - before, 2, axis=0)).max() < 1e-9, np.round(after - before, 3)
+    h = _canvas(scene, "mouth_upper").h
+    # moved down by the finger's 30 px (no jump to where the finger is)
+    assert after[2, 1] - before[2, 1] == pytest.approx(min(30 / h, 1.25 - before[2, 1]), abs=0.02)
+    assert after[2, 0] == pytest.approx(before[2, 0], abs=0.02)
+
+
+def test_dragging_a_middle_point_down_moves_it_down_even_between_canvases(leo):
+    """The old bug: grabbing the lower lip's point from the upper lip's canvas and moving the
+    finger down made the point jump up (absolute positions, clipped to the other canvas)."""
+    app, scene = leo
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    drag(app, canvas_stroke_points(scene, "mouth_lower", "smile"))
+    spots = scene.panel.point_spots(scene.editor.rig, scene.editor.pose)
+    for region in ("mouth_upper", "mouth_lower"):
+        before = scene.editor.pose.curves[region].points.copy()
+        x, y = spots[region][len(before) // 2]
+        drag(app, line((x, y), (x, y + 24), 8))
+        after = scene.editor.pose.curves[region].points
+        assert after[len(before) // 2, 1] > before[len(before) // 2, 1] + 0.1, region
+        spots = scene.panel.point_spots(scene.editor.rig, scene.editor.pose)
+
+
+def test_stacked_preset_points_are_fanned_out_and_each_can_be_grabbed(leo):
+    from game.widgets.sketch_panel import FAN_GAP
+
+    app, scene = leo
+    for name in ("joy", "surprise", "disgust"):
+        scene.editor.load_preset(name, __import__("content").load_preset(name))
+        spots = np.vstack(
+            list(scene.panel.point_spots(scene.editor.rig, scene.editor.pose).values())
+        )
+        d = np.hypot(*(spots[:, None] - spots[None]).transpose(2, 0, 1))
+        d[np.eye(len(d), dtype=bool)] = np.inf
+        assert d.min() >= FAN_GAP - 0.5, (name, d.min())
+    for region, pts in scene.panel.point_spots(scene.editor.rig, scene.editor.pose).items():
+        for i, (x, y) in enumerate(pts):
+            hit = scene._edit_point_at(x, y)
+            assert hit is not None and hit[:2] == (region, i), (region, i, hit)
+
+
+def test_strokes_far_outside_the_window_stay_on_the_canvas(leo):
+    """Issue 13 #10: pointer positions far outside the window never reach the stroke."""
+    app, scene = leo
+    r = _canvas(scene, "mouth_upper")
+    pts = [(r.x + 10, r.centery), (r.centerx, r.centery + 90000), (r.right - 10, r.centery)]
+    pts += [(-50000, -80000), (r.right - 5, r.centery)]
+    drag(app, pts)
+    curve = scene.editor.pose.curves["mouth_upper"]
+    assert np.all(curve.points >= -0.25 - 1e-9) and np.all(curve.points <= 1.25 + 1e-9)
+    assert np.isfinite(scene.editor.joints).all()
+    assert np.abs(scene.editor.joints - scene.editor.rig.neutral).max() < 1.0  # head: 2 units
