@@ -75,13 +75,14 @@ def install(key: str, folder: Path, sidecar: dict | None = None) -> Path:
 
 # --- validity -----------------------------------------------------------------------------------
 def measure_photos(classifier, limit: int | None = None):
-    """(labels, persons, relative features (N, F), label probabilities (N, K)) of the labelled
+    """(labels, persons, placed features (N, F), label probabilities (N, K)) of the labelled
     photos whose face dlib finds (small crops upscaled to ~320 px and padded, as
-    analysis.performance_fit does)."""
+    analysis.performance_fit does); features placed by the fitted scoring (analysis.fitted)
+    from the prior neutral, as `buildaface match` does."""
     import csv
 
     from analysis.faces import DlibDetector, DlibLandmarker, pick_face
-    from analysis.features import Neutral, raw_features
+    from analysis.fitted import load_model
     from analysis.layouts import semantic_points
 
     with open(faces_dir() / "labels.csv", encoding="utf-8", newline="") as fh:
@@ -89,7 +90,7 @@ def measure_photos(classifier, limit: int | None = None):
     if limit:
         rows = rows[:: max(len(rows) // limit, 1)]
     det, det_up, lm = DlibDetector(0, max_width=0), DlibDetector(1, max_width=0), DlibLandmarker()
-    neutral = Neutral.prior()
+    fitted = load_model()
     labels, persons, rel, probs = [], [], [], []
     for r in rows:
         img = cv2.imread(str(faces_dir() / "images" / r["file"]))
@@ -107,13 +108,16 @@ def measure_photos(classifier, limit: int | None = None):
         if len(boxes) == 0:
             continue
         box = boxes[pick_face(boxes, grey.shape[1], grey.shape[0])]
-        raw = raw_features(semantic_points(lm.landmarks(big, grey, box), "ibug68"))
-        if not np.all(np.isfinite(raw)):
+        try:
+            placed = fitted.place(semantic_points(lm.landmarks(big, grey, box), "ibug68"))
+        except ValueError:
+            continue
+        if not np.all(np.isfinite(placed)):
             continue
         p = classifier.classify(big, box)
         labels.append(r["emotion"])
         persons.append(r["person"])
-        rel.append(neutral.relative(raw))
+        rel.append(placed)
         probs.append([p[k] for k in classifier.labels])
     return np.array(labels), np.array(persons), np.array(rel), np.array(probs)
 
@@ -131,15 +135,18 @@ def validity(classifier, character: str = "boy", limit: int | None = None, folds
     import content
     from analysis.avatar import AvatarFeatures
     from analysis.blend import blend
+    from analysis.fitted import load_model
     from analysis.performance_fit import person_folds
-    from analysis.scoring import Score, compare
+    from analysis.scoring import Score
 
     labels, persons, rel, probs = measure_photos(classifier, limit)
     presets = {n: content.load_preset(n) for n in content.PRESETS}
     avatar = AvatarFeatures(content.load_character(character), presets)
     targets = {n: avatar.target(p, n) for n, p in presets.items()}
     names = [n for n in targets if n in LABEL_TO_PRESET.values()]
-    geometry = np.array([[compare(r, targets[n].relative).overall for n in names] for r in rel])
+    fitted = load_model()
+    rels = {n: targets[n].relative for n in names}
+    geometry = np.array([[dict(fitted.match(r, rels))[n].overall for n in names] for r in rel])
     emotion_p = np.array([
         [classifier.emotion_probabilities(dict(zip(classifier.labels, p, strict=True))).get(n, 0.0)
          for n in names] for p in probs

@@ -23,7 +23,7 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--detector",
-        metavar="M.onnx",
+        metavar="D.onnx",
         help='a user ONNX face detector (sidecar role "detector") instead of dlib\'s HOG '
         "detector; falls back to HOG when refused or when it fails",
     )

@@ -26,7 +26,10 @@ pytestmark = pytest.mark.skipif(
     reason=f"the real models ({models_dir()}) or labelled photos ({faces_dir()}) are absent",
 )
 
-SMILING = "Alexander_Downer_0003.jpg"  # a broad smile (the unfitted geometry ranked it neutral)
+SMILING = "Alexander_Downer_0003.jpg"  # a broad smile
+# a smile that the (fitted) geometry alone ranks neutral first, joy second (pick another if a
+# refit changes that: bench/user_models.py's photos, happiness label, fer sure of it)
+SMILE_GEOMETRY_MISSES = "Angela_Merkel_0001.jpg"
 # dlib's ibug68 indices of the semantic points (what buildaface uses of the landmarks)
 SEMANTIC_IBUG = sorted({i for idx in get_layout("ibug68").matrix for i in np.flatnonzero(idx)})
 
@@ -42,7 +45,8 @@ def models(tmp_path_factory):
 
 
 def _match(capsys, *extra) -> dict:
-    assert main(["match", "--image", photo(SMILING), "--character", "boy", "--json", *extra]) == 0
+    image = photo(SMILE_GEOMETRY_MISSES)
+    assert main(["match", "--image", image, "--character", "boy", "--json", *extra]) == 0
     return json.loads(capsys.readouterr().out)
 
 
@@ -57,7 +61,7 @@ def test_the_classifier_moves_match_towards_joy_on_a_smiling_photo(models, capsy
     without = _match(capsys)
     with_ = _match(capsys, "--model", str(models["fer"]))
     rank = [[e["pose"] for e in out["ranking"]] for out in (without, with_)]
-    assert rank[0].index("joy") <= 1  # geometry alone: joy first or second
+    assert rank[0][0] != "joy" and rank[0].index("joy") == 1  # geometry alone: joy second
     assert rank[1][0] == "joy"  # with the classifier's happiness, joy is on top
     assert with_["emotions"]["happiness"] > 0.9
     joy = next(e for e in with_["ranking"] if e["pose"] == "joy")
