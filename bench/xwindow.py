@@ -48,13 +48,17 @@ def require_tools() -> None:
 class XServer:
     """One Xvfb on a free display number (``-displayfd``), killed by :meth:`stop`."""
 
-    def __init__(self, size: tuple[int, int] = SCREEN) -> None:
+    def __init__(self, size: tuple[int, int] = SCREEN, number: int | None = None) -> None:
+        """``number``: this display number (an X server restarted on the same display), else
+        the first free one."""
         require_tools()
         self.size = size
         r, w = os.pipe()
+        where = [f":{number}"] if number is not None else []
         self.proc = subprocess.Popen(
             [
                 "Xvfb",
+                *where,
                 "-displayfd",
                 str(w),
                 "-screen",
@@ -104,6 +108,28 @@ class XServer:
         if check and out.returncode != 0:
             raise RuntimeError(f"xdotool {args}: {out.stderr.strip()}")
         return out.stdout.strip()
+
+    def game_windows(self, title: str = "Build a Face") -> list[tuple[str, int]]:
+        """(window id, pid) of every mapped window titled ``title`` (any process)."""
+        found = []
+        for wid in self.xdotool("search", "--onlyvisible", "--class", ".", check=False).split():
+            if self.xdotool("getwindowname", wid, check=False) != title:
+                continue
+            pid = self.xdotool("getwindowpid", wid, check=False)
+            found.append((wid, int(pid) if pid.isdigit() else 0))
+        return found
+
+    def wait_game_window(
+        self, timeout: float = 30.0, not_pid: int | None = None
+    ) -> tuple[str, int] | None:
+        """The first game window (of a process other than ``not_pid``) to appear."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for wid, pid in self.game_windows():
+                if pid and pid != not_pid:
+                    return wid, pid
+            time.sleep(0.1)
+        return None
 
     def screenshot(self, rect: tuple[int, int, int, int] | None = None) -> np.ndarray:
         """(h, w, 3) uint8 RGB of the root window (or ``rect`` = x, y, w, h of it)."""

@@ -168,6 +168,7 @@ class App:
         self.last_input = 0.0
         self.running = True
         self.interrupted = False  # stopped by a signal (supervisor, systemd), not by a person
+        self._closed = False
         self.frames = 0
         self._accum = 0.0
         self._corner: dict[str, tuple[float, float, float]] = {}  # pointer -> (x, y, t_down)
@@ -521,20 +522,28 @@ class App:
         if not self.scenes:
             self.go_start()
         last = time.perf_counter()
-        while self.running and self.scenes:
-            now = time.perf_counter()
-            dt, last = now - last, now
-            self.step(min(dt, 0.25), pygame.event.get(), draw=self.visible)
-            if self.visible:
-                pygame.display.flip()
-            if self.frames == 1 and on_first_frame is not None:
-                on_first_frame()
-            if max_frames is not None and self.frames >= max_frames:
-                break
-            clock.tick(60)
-        self.close()
+        try:
+            while self.running and self.scenes:
+                now = time.perf_counter()
+                dt, last = now - last, now
+                self.step(min(dt, 0.25), pygame.event.get(), draw=self.visible)
+                if self.visible:
+                    pygame.display.flip()
+                if self.frames == 1 and on_first_frame is not None:
+                    on_first_frame()
+                if max_frames is not None and self.frames >= max_frames:
+                    break
+                clock.tick(60)
+        except BaseException:  # a crash or a stop signal: the session in progress is saved
+            self.interrupted = True
+            raise
+        finally:
+            self.close()
 
     def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
         runner = self.state.pop("therapist_session", None)  # a therapist's session ends with us
         if runner is not None and not getattr(runner, "ended", True):
             try:

@@ -22,7 +22,9 @@ import pygame
 log = logging.getLogger(__name__)
 
 # Set by the game itself, whatever the environment says (see the module docstring).
-FORCED_HINTS = {"SDL_FRAMEBUFFER_ACCELERATION": "0"}
+# SDL_NO_SIGNAL_HANDLERS: SDL would turn SIGTERM into a window-close event, which a kiosk
+# ignores; the game handles SIGTERM/SIGHUP itself (game/cli/play.py).
+FORCED_HINTS = {"SDL_FRAMEBUFFER_ACCELERATION": "0", "SDL_NO_SIGNAL_HANDLERS": "1"}
 
 
 def prepare(environ: dict | None = None) -> list[str]:

@@ -51,6 +51,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--startup-probe", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(handler=run)
 
+    k = sub.add_parser(
+        "kiosk",
+        help="keep `play --kiosk` on screen: start it again whenever it ends (docs/kiosk.md)",
+    )
+    k.add_argument("--first-backoff", type=float, default=1.0, metavar="S", help=argparse.SUPPRESS)
+    k.add_argument(
+        "--max-backoff",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="longest wait between restarts (default 30 s)",
+    )
+    k.add_argument("--stable", type=float, default=60.0, metavar="S", help=argparse.SUPPRESS)
+    k.add_argument("--log", metavar="FILE", help="also log here (default DATA_DIR/logs/kiosk.log)")
+    k.set_defaults(handler=run_kiosk)
+
 
 def connect_therapist_area(app) -> None:
     """Plug the therapist area and its database in when they are installed; the game plays
@@ -92,27 +108,61 @@ def run(args: argparse.Namespace) -> int:
     from game.window import WindowUnavailable
 
     started = start_watchdog(float(os.environ.get(START_TIMEOUT_ENV, START_TIMEOUT_S)))
+    holder: dict = {}
+    stop_on_signals(holder)  # from the very start: a stop during start-up is a clean exit too
     try:
-        app = App(args.size, fullscreen=args.fullscreen, kiosk=args.kiosk)
-    except WindowUnavailable as exc:
+        try:
+            app = holder["app"] = App(args.size, fullscreen=args.fullscreen, kiosk=args.kiosk)
+        except WindowUnavailable as exc:
+            started.set()
+            print(f"buildaface play: {exc}", file=sys.stderr)
+            return 2
+        from game.scenes.start import StartScene
+
+        start = StartScene(app)
+        app.show_splash(start)  # something on screen at once; the database opens next
+        connect_therapist_area(app)
+        app.push(start)
+
+        def ready():
+            started.set()
+            if args.startup_probe:
+                print(f"first_frame_s {time.perf_counter() - PROCESS_START:.3f}", flush=True)
+
+        app.run(max_frames=1 if args.startup_probe else None, on_first_frame=ready)
+    except GameStopped as stop:
         started.set()
-        print(f"buildaface play: {exc}", file=sys.stderr)
-        return 2
-    from game.scenes.start import StartScene
-
-    start = StartScene(app)
-    app.show_splash(start)  # something on screen at once; the database opens next
-    connect_therapist_area(app)
-    app.push(start)
-    stop_on_signals(app)
-
-    def ready():
-        started.set()
-        if args.startup_probe:
-            print(f"first_frame_s {time.perf_counter() - PROCESS_START:.3f}", flush=True)
-
-    app.run(max_frames=1 if args.startup_probe else None, on_first_frame=ready)
+        log.info("stopped by %s; everything saved", stop)
+        if "app" in holder:
+            holder["app"].close()
     return 0
+
+
+def run_kiosk(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from game import kiosk
+    from game.settings import user_data_dir
+
+    data_dir = user_data_dir()
+    log_file = Path(args.log) if args.log else data_dir / "logs" / "kiosk.log"
+    sup_log = logging.getLogger("game.kiosk")
+    sup_log.setLevel(logging.INFO)
+    try:
+        log_file.parent.mkdir(parents=True, exist_ok=True)
+        handler = logging.FileHandler(log_file)
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+        sup_log.addHandler(handler)
+    except OSError as exc:
+        sup_log.warning("kiosk log not written to %s: %s", log_file, exc)
+    sup = kiosk.Supervisor(
+        kiosk.play_command(),
+        data_dir=data_dir,
+        backoff=kiosk.Backoff(args.first_backoff, args.max_backoff),
+        stable_s=args.stable,
+    )
+    sup.install_signal_handlers()
+    return sup.run()
 
 
 # --- start-up watchdog and signals --------------------------------------------------------------
@@ -160,17 +210,29 @@ class _Started:
             faulthandler.cancel_dump_traceback_later()
 
 
-def stop_on_signals(app) -> None:
-    """SIGTERM/SIGHUP (a supervisor, systemd, a closing terminal) end the game like a normal
-    exit: the loop stops, a therapist session in progress is ended and saved."""
+class GameStopped(BaseException):
+    """Raised in the main thread by SIGTERM/SIGHUP (like KeyboardInterrupt for Ctrl+C), so a
+    stop is immediate even in the middle of a long step (loading a character)."""
+
+
+def stop_on_signals(holder: dict) -> None:
+    """SIGTERM/SIGHUP (a supervisor, systemd, a closing terminal) end the game at once, like a
+    normal exit: a therapist session in progress is ended (attempt interrupted) and saved.
+    ``holder["app"]`` is the App once it exists."""
 
     def stop(signum, _frame) -> None:
         log.warning("stopping on signal %d", signum)
-        app.interrupted = True
-        app.running = False
+        app = holder.get("app")
+        if app is not None:
+            app.interrupted = True
+            app.running = False
+        if app is None or not app._closed:
+            raise GameStopped(signal.Signals(signum).name)
 
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, stop)
+    if hasattr(signal, "SIGUSR1"):  # `kill -USR1 PID` prints where a stuck game is
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
 
 
 # --- the screenshot tour ------------------------------------------------------------------------

@@ -40,12 +40,16 @@ def test_prepare_forces_the_software_window_and_a_private_runtime_dir():
     env = {"SDL_FRAMEBUFFER_ACCELERATION": "1"}
     changed = window.prepare(env)
     assert env["SDL_FRAMEBUFFER_ACCELERATION"] == "0"
-    assert set(changed) == {"SDL_FRAMEBUFFER_ACCELERATION", "XDG_RUNTIME_DIR"}
+    assert set(changed) == {
+        "SDL_FRAMEBUFFER_ACCELERATION",
+        "SDL_NO_SIGNAL_HANDLERS",
+        "XDG_RUNTIME_DIR",
+    }
     st = os.stat(env["XDG_RUNTIME_DIR"])
     assert stat.S_IMODE(st.st_mode) == 0o700 and st.st_uid == os.getuid()
     # a usable one is kept as it is; nothing changes the second time
     assert window.prepare(env) == []
-    other = {"SDL_FRAMEBUFFER_ACCELERATION": "0", "XDG_RUNTIME_DIR": "/nonexistent/run"}
+    other = {**window.FORCED_HINTS, "XDG_RUNTIME_DIR": "/nonexistent/run"}
     assert window.prepare(other) == ["XDG_RUNTIME_DIR"]
 
 
