@@ -95,3 +95,33 @@ def test_a_preset_is_nearest_to_itself(preset_targets):
     for name, target in preset_targets.items():
         others = {o: compare(target, t).overall for o, t in preset_targets.items() if o != name}
         assert max(others.values()) < 100.0 - 1.0, (name, others)
+
+
+def test_the_fitted_meter_weighs_the_areas_the_target_moves_too():
+    # the game's meter (analysis.fitted) shares compare_weighted with its own fitted weights
+    from analysis.fitted import load_model
+
+    model = load_model()
+    w = model.feature_weights
+    target = _features(mouth_open=1.0, jaw_drop=1.0)
+    face = target + _features(eye_open_R=model.half_score, eye_open_L=model.half_score)
+    score = model.score(face, target)
+    assert score.areas["eyes"] == pytest.approx(50.0)
+    weights = {
+        a: model.area_weights[a] * (model.active_base + min(area_rms(target, names, w), 1.0))
+        for a, names in AREAS.items()
+    }
+    expected = sum(weights[a] * score.areas[a] for a in AREAS) / sum(weights.values())
+    assert score.overall == pytest.approx(expected, abs=1e-9)
+
+
+def test_every_fitted_preset_scores_100_against_itself_by_the_formula():
+    from analysis.fitted import load_model
+
+    model = load_model()
+    rng = np.random.default_rng(4)
+    assert len(model.presets) >= 7
+    for name, target in model.presets.items():
+        nudged = target + rng.uniform(-1e-9, 1e-9, len(target))
+        assert model.score(nudged, target).overall == pytest.approx(100.0, abs=1e-6), name
+        assert model.match(nudged)[0][0] == name
