@@ -39,6 +39,7 @@ UPDATE_HZ = 60
 MAX_UPDATES_PER_STEP = 6
 CORNER_PX = 88
 CORNER_HOLD_S = 3.0
+CHILD_STATE = ("face",)  # app.state entries that belong to the child playing
 
 # name -> factory(app) -> Scene. The storage layer registers "therapist" here.
 THERAPIST_AREA: dict[str, Callable] = {}
@@ -302,8 +303,21 @@ class App:
     def go_attract(self) -> None:
         from game.scenes.attract import AttractScene
 
-        self.state.pop("face", None)  # the face is cleared for the next child
+        self.forget_child()  # the face is cleared for the next child
         self.reset(AttractScene(self))
+
+    def forget_child(self) -> None:
+        """Nothing of the child stays in memory (a session ends, the idle reset, another
+        child): the face and timeline Build-a-Face keeps, and every scene under the top one
+        (their faces, photos, timelines) make way for a fresh start screen."""
+        for key in CHILD_STATE:
+            self.state.pop(key, None)
+        if len(self.scenes) > 1:
+            from game.scenes.start import StartScene
+
+            top = self.scenes[-1]
+            self.scenes[:] = [StartScene(self), top]
+        self.event_log.record("child_forgotten")
 
     def open_pin_pad(self) -> None:
         from game.scenes.pin_pad import PinPadScene

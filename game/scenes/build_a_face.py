@@ -52,6 +52,9 @@ class BuildAFaceScene(UIScene):
     # During a therapist's session every saved pose is one attempt of this mode (its time to
     # create and its curves created/modified/deleted are the report's effort measures).
     attempt_mode: str | None = "build"
+    # Build-a-Face keeps the child's face and timeline while they visit the menus; a mode built
+    # on it (Mimic) starts from a fresh neutral face and keeps nothing.
+    keeps_face = True
 
     def __init__(self, app, character_id: str | None = None) -> None:
         self.chars = load_characters(app)
@@ -77,7 +80,7 @@ class BuildAFaceScene(UIScene):
         self.toasts: list[list] = []  # [icon, x, y, time left]
         self._face_tick = 0
         self._stroke_dirty = False
-        saved = app.state.get("face")
+        saved = app.state.get("face") if self.keeps_face else None
         if saved:  # back from the mode select: the face and timeline are still there
             from engine.history import History
             from game.scenes.face_editor import fit_pose
@@ -337,7 +340,10 @@ class BuildAFaceScene(UIScene):
         runner = self._session()
         if runner is not None and runner.attempt is not None:
             runner.end_attempt(success=False, status="abandoned")  # a pose left unsaved
-        # the face and its timeline wait for the child's return (cleared by the kiosk's idle)
+        # the face and its timeline wait for the child's return (App.forget_child clears them)
+        if not self.keeps_face:
+            self.app.pop()
+            return
         self.app.state["face"] = {
             "history": self.editor.history,
             "keys": list(self.keys),

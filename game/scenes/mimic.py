@@ -38,6 +38,7 @@ class MimicScene(BuildAFaceScene):
 
     name = "mimic"
     attempt_mode = None  # mimic records its own attempts (game.camera.attempts)
+    keeps_face = False  # a fresh neutral face, never the last Build-a-Face pose
 
     def __init__(self, app, photo: Photo, character_id: str | None = None) -> None:
         self.photo = photo

@@ -303,6 +303,7 @@ class TherapistHomeScene(TherapistScene):
         if runner is not None and not runner.ended:
             runner.end()
             self.status = _("Session ended for {name}").format(name=runner.child.display_name)
+        self.app.forget_child()  # nothing of the child waits under the grown-ups' area
         self.build()
 
     def toggle_archived(self) -> None:

@@ -239,6 +239,7 @@ class DeleteChildScene(Overlay):
             if runner.event_log is not None:
                 runner.event_log.bind(child_id=None, session_id=None, attempt_id=None)
             self.app.state.pop("therapist_session", None)
+            self.app.forget_child()
         self.app.pop()  # the profile beneath sees the child gone and closes too
 
     def draw_card(self, surface) -> None:

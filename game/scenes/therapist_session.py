@@ -145,6 +145,7 @@ class SessionSetupScene(TherapistScene):
         old = self.app.state.get("therapist_session")
         if old is not None and not old.ended:
             old.end()
+        self.app.forget_child()  # the next child starts from nothing of the last one's
         child = self.child = self.storage.child(self.child_id)
         log = getattr(self.app.event_log, "bind", None) and self.app.event_log
         runner = SessionRunner.start(

@@ -518,3 +518,84 @@ def test_strokes_far_outside_the_window_stay_on_the_canvas(leo):
     assert np.all(curve.points >= -0.25 - 1e-9) and np.all(curve.points <= 1.25 + 1e-9)
     assert np.isfinite(scene.editor.joints).all()
     assert np.abs(scene.editor.joints - scene.editor.rig.neutral).max() < 1.0  # head: 2 units
+
+
+# --- session hygiene ----------------------------------------------------------------------
+
+
+def test_ending_a_session_leaves_nothing_of_the_child_in_memory(tmp_path, monkeypatch):
+    """A child plays Build-a-Face (a face, a timeline), goes back to the menus, the therapist
+    ends the session: no scene under the grown-ups' area and no kept state holds the face or
+    the timeline; Build-a-Face opens neutral and empty; so does a child switch."""
+    from game.app import THERAPIST_AREA, App
+    from game.eventlog import MemoryEventLog
+    from game.scenes.build_a_face import BuildAFaceScene
+    from game.scenes.therapist import install
+    from game.storage import open_storage
+    from game.storage.models import SessionConfig
+    from game.storage.session import SessionRunner
+    from tests.game.synthetic import SyntheticProvider
+
+    monkeypatch.setenv("BUILDAFACE_DATA_DIR", str(tmp_path / "data"))
+    monkeypatch.delenv("BUILDAFACE_DB_URL", raising=False)
+    app = App(
+        (1280, 720),
+        data_dir=tmp_path / "data",
+        event_log=MemoryEventLog(),
+        provider=SyntheticProvider(subdivisions=2),
+        gl="none",
+    )
+    storage = open_storage(data_dir=tmp_path / "data")
+    try:
+        install(app, storage)
+        db = app.storage
+        child = db.create_child("Ana", now=app.wall_clock())
+        app.state["therapist_session"] = SessionRunner.start(
+            db, child, SessionConfig(), app.event_log, app.wall_clock
+        )
+        app.go_start()
+        scene = app.push(BuildAFaceScene(app))
+        app.step(DT)
+        drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+        tap_button(app, scene, "save_pose")
+        assert scene.keys and scene.editor.pose.curves
+        scene.back()  # to the menus: the face waits for the child
+        assert "face" in app.state
+        again = app.push(BuildAFaceScene(app))
+        assert again.keys and again.editor.pose.curves  # (still there for the same child)
+        app.open_therapist_area()
+        home = app.top
+        home.end_session()
+        assert "face" not in app.state
+        held = [s for s in app.scenes[:-1] if isinstance(s, BuildAFaceScene)]
+        assert not held, "a scene under the grown-ups' area still holds the child's face"
+        app.pop()  # the therapist closes the area: a fresh start screen
+        assert app.top.name == "start"
+        fresh = app.push(BuildAFaceScene(app))
+        assert not fresh.keys and not fresh.editor.pose.curves
+        np.testing.assert_allclose(fresh.editor.joints, fresh.editor.rig.neutral)
+    finally:
+        THERAPIST_AREA.clear()
+        app.close()
+        storage.close()
+
+
+def test_mimic_starts_from_a_fresh_neutral_face(face):
+    """Mimic is Build-a-Face over a photo: it must not open with the last Build-a-Face pose,
+    nor overwrite the face Build-a-Face keeps."""
+    from game.camera.photo import Photo
+    from game.scenes.build_a_face import BuildAFaceScene
+    from game.scenes.mimic import MimicScene
+
+    app, scene = face
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    scene.back()
+    kept = app.state["face"]["history"].pose
+    img = np.full((240, 320, 3), 128, np.uint8)
+    mimic = app.push(MimicScene(app, Photo(img, False, "sample")))
+    app.step(DT)
+    assert not mimic.editor.pose.curves
+    np.testing.assert_allclose(mimic.editor.joints, mimic.editor.rig.neutral)
+    mimic.back()
+    assert app.state["face"]["history"].pose is kept
+    assert app.push(BuildAFaceScene(app)).editor.pose.curves  # Build-a-Face's face is intact
