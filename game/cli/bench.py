@@ -12,7 +12,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--only",
         default="",
-        help="comma-separated groups (engine,render,analysis,user_models,game)",
+        help="comma-separated groups (engine,render,analysis,user_models,game,become,storage)",
     )
     p.set_defaults(handler=run)
 

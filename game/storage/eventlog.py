@@ -18,7 +18,7 @@ from typing import Any
 
 from game.eventlog import _plain
 from game.storage.store import Storage
-from game.storage.writer import Job, SyncWriter, WriteQueue, resolve
+from game.storage.writer import Job, SyncWriter, WriteQueue, resolve_row
 
 log = logging.getLogger(__name__)
 
@@ -95,16 +95,12 @@ class StorageEventLog:
             batch, self._pending = self._pending, []
 
             def write(storage) -> int:
-                rows = [
-                    {
-                        **e,
-                        **{k: resolve(e.get(k)) for k in ("child_id", "session_id", "attempt_id")},
-                    }
-                    for e in batch
-                ]
-                return storage.log_events(rows)
+                return storage.log_events([resolve_row(e) for e in batch])
 
-            self.writer.submit(Job(write, f"{len(batch)} interaction event(s)", events=len(batch)))
+            job = Job(write, f"{len(batch)} interaction event(s)", events=len(batch), rows=batch)
+            self.writer.submit(job)
+        elif self.writer.backlog:
+            self.writer.kick()
         return not self.writer.backlog
 
     @property

@@ -51,6 +51,14 @@ def resolve(value: Any) -> Any:
     return value.id if isinstance(value, AttemptRef) else value
 
 
+MERGE_EVENTS = 2000  # consecutive event-only jobs are written in one transaction, up to this
+
+
+def resolve_row(event: dict) -> dict:
+    """An event with its AttemptRef (and other refs) replaced by ids."""
+    return {**event, **{k: resolve(event.get(k)) for k in ("child_id", "session_id", "attempt_id")}}
+
+
 def _refused_errors() -> tuple[type[BaseException], ...]:
     """Errors that mean "never": retrying cannot help (a deleted child, a bad value)."""
     errors: tuple[type[BaseException], ...] = (sqlite3.IntegrityError, ValueError, StorageError)
@@ -68,6 +76,7 @@ class Job:
     run: Callable[[Any], Any]
     what: str
     events: int = 0  # how many interaction events it carries
+    rows: list | None = None  # an event-only job: its events (merged with its neighbours)
     on_done: Callable[[Any], None] | None = None
     on_lost: Callable[[BaseException], None] | None = None
     result: Any = field(default=None)
@@ -116,6 +125,10 @@ class WriteQueue:
         with self._lock:
             return sum(j.events for j in self._jobs)
 
+    def kick(self) -> None:
+        """Try the waiting writes again now (the sync writer: here; the thread: wake it)."""
+        self._wake()
+
     def _wake(self) -> None:
         pass
 
@@ -132,6 +145,11 @@ class WriteQueue:
                     self.unavailable, self.unavailable_since = "", None
                     return True
                 job = self._jobs[0]
+                group = self._event_group()
+            if len(group) > 1:  # neighbouring event batches: one transaction, one commit
+                if self._write_group(storage, group):
+                    continue
+                return False
             try:
                 job.result = job.run(storage)
             except StorageUnavailable as exc:
@@ -167,6 +185,46 @@ class WriteQueue:
                 self._pop(job)
             if job.on_done is not None:
                 job.on_done(job.result)
+
+    def _event_group(self) -> list[Job]:
+        """The event-only jobs at the head of the queue (at most MERGE_EVENTS events)."""
+        group, total = [], 0
+        for j in self._jobs:
+            if j.rows is None or j.on_done is not None or total + j.events > MERGE_EVENTS:
+                break
+            group.append(j)
+            total += j.events
+        return group
+
+    def _write_group(self, storage, group: list[Job]) -> bool:
+        """Write ``group`` in one call; True when done (or when the database refused it and
+        the jobs were left to be written one by one). False: unavailable, all kept."""
+        rows = [resolve_row(e) for j in group for e in j.rows]
+        try:
+            storage.log_events(rows)
+        except StorageUnavailable as exc:
+            with self._lock:
+                if not self.unavailable:
+                    log.warning(
+                        "database unavailable, keeping %d write(s) in memory: %s",
+                        len(self._jobs),
+                        exc,
+                    )
+                    self.unavailable_since = time.monotonic()
+                self.unavailable = str(exc) or "the database is unavailable"
+            return False
+        except self._refused:
+            # one of them is refused (a deleted child): write them one by one instead
+            self._split(group)
+            return True
+        with self._lock:
+            for j in group:
+                self._pop(j)
+        return True
+
+    def _split(self, group: list[Job]) -> None:
+        for j in group:
+            j.rows = None  # run alone next time (its own run() writes it)
 
     def _pop(self, job: Job) -> None:
         if self._jobs and self._jobs[0] is job:

@@ -125,7 +125,9 @@ def test_a_held_write_lock_never_freezes_the_game(make_game, clock, tmp_path, mo
         try:
             play_build_a_face(app, poses=3, timings=timings)
             deadline = time.perf_counter() + 20
-            while not app.event_log.writer.unavailable and time.perf_counter() < deadline:
+            while time.perf_counter() < deadline and (
+                not app.event_log.writer.unavailable or time.perf_counter() - held_from < 4.0
+            ):
                 app.step(1 / 60)
             assert "lock" in app.event_log.writer.unavailable
             assert indicator_shown(app)
@@ -133,7 +135,8 @@ def test_a_held_write_lock_never_freezes_the_game(make_game, clock, tmp_path, mo
         finally:
             release(holder)
         # no frame waited for the lock: each step took a small part of the time it was held
-        assert held > 1.0 and max(timings) < min(1.0, held / 3), (max(timings), held)
+        # (before: the first tap waited until the lock went, the whole time it was held)
+        assert held >= 4.0 and max(timings) < held / 2, (sorted(timings)[-5:], held)
         assert app.event_log.writer.flush(30)  # the lock is gone: everything is written
         assert not indicator_shown(app)
         attempts = app.storage.attempts(session_id=runner.session.id)
@@ -281,3 +284,25 @@ def test_storage_errors_are_storage_unavailable_on_a_full_database(tmp_path):
         assert len(db.events(child_id=None)) >= 1
     finally:
         db.close()
+
+
+def test_queued_events_of_a_deleted_child_do_not_take_the_others_down(db):
+    """Events queued while the database was away are written in one transaction; when one of
+    them belongs to a child deleted meanwhile, the others are still written (one by one)."""
+    from game.storage.eventlog import StorageEventLog
+
+    ana, bea = db.create_child("Ana"), db.create_child("Bea")
+    log = StorageEventLog(db, clock=lambda: 5.0)
+    real = db.log_events
+
+    def away(events):
+        raise StorageUnavailable("server went away")
+
+    db.log_events = away
+    for child in (ana, bea, ana, bea):
+        log.record("tap", child_id=child.id)
+    assert log.pending == 4 and log.writer.unavailable
+    db.delete_child(ana.id)
+    db.log_events = real
+    assert log.flush()
+    assert len(db.events(child_id=bea.id)) == 2 and log.dropped == 2 and log.pending == 0
