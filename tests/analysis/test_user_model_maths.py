@@ -162,7 +162,7 @@ def test_the_live_classifier_runs_every_n_gate_accepted_frames(tracker, astronau
     assert classifier.calls == 3  # frames 0, 5 and 10
     assert all(r.emotions == {"happiness": 0.7, "neutral": 0.3} for r in results)
     s = results[-1].score
-    assert s.overall == pytest.approx(0.5 * s.geometry + 0.5 * 70.0)  # DEFAULT_BLEND
+    assert s.overall == pytest.approx(0.6 * s.geometry + 0.4 * 70.0)  # DEFAULT_BLEND
     # a head pose the gate turns away: never classified
     strict = Analyzer(tracker, CountingClassifier(), limits=GateLimits(0.01, 0.01, 0.01))
     result = strict.process(astronaut_bgr, 0.0)

@@ -67,9 +67,9 @@ def test_the_classifier_moves_match_towards_joy_on_a_smiling_photo(models, capsy
     joy = next(e for e in with_["ranking"] if e["pose"] == "joy")
     joy0 = next(e for e in without["ranking"] if e["pose"] == "joy")
     b = joy["blend"]
-    assert b["emotion"] == "joy" and b["weight"] == 0.5  # DEFAULT_BLEND
+    assert b["emotion"] == "joy" and b["weight"] == 0.4  # DEFAULT_BLEND
     assert b["geometry"] == pytest.approx(joy0["overall"], abs=0.01)
-    assert joy["overall"] == pytest.approx(0.5 * b["geometry"] + 50 * b["probability"], abs=0.02)
+    assert joy["overall"] == pytest.approx(0.6 * b["geometry"] + 40 * b["probability"], abs=0.02)
     assert joy["areas"] == joy0["areas"] and joy["hint"] == joy0["hint"]  # stars stay geometry
     assert with_["models"] == [{"path": str(models["fer"]), "role": "classifier",
                                 "status": "loaded", "message": ""}]  # fmt: skip
