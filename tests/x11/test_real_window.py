@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bench.xwindow import Game, XServer, changed_pixels, crop, save_png
+from bench.xwindow import Game, XServer, changed_pixels, crop, layout_at, save_png
 
 SHOTS = Path(os.environ["BUILDAFACE_X11_SHOTS"]) if os.environ.get("BUILDAFACE_X11_SHOTS") else None
 
@@ -24,53 +24,6 @@ def shot(img: np.ndarray, name: str) -> None:
     """Keep a screenshot when BUILDAFACE_X11_SHOTS names a folder (to look at them)."""
     if SHOTS is not None:
         save_png(img, SHOTS / f"{name}.png")
-
-
-def layout_at(size: tuple[int, int]) -> dict:
-    """Where things are in the real window at ``size``: the scenes laid out offscreen by their
-    own code, exactly as ``buildaface play`` sets them up (tap centres, the mouth stroke in
-    window pixels, the avatar's mouth box, the sketch and avatar panels as x, y, w, h)."""
-    import tempfile
-
-    import game.scenes.therapist  # noqa: F401 (as `play` does: the camera modes register)
-    from game.app import App
-    from game.cli.play import canvas_stroke_points
-    from game.eventlog import MemoryEventLog
-    from game.scenes.build_a_face import BuildAFaceScene
-    from game.scenes.character_select import CharacterSelectScene
-    from game.scenes.mode_select import ModeSelectScene
-    from game.scenes.start import StartScene
-
-    with tempfile.TemporaryDirectory() as data:
-        app = App(size, data_dir=Path(data), event_log=MemoryEventLog(), gl="none")
-        try:
-            first = app.provider.list()[0]
-            start = app.push(StartScene(app))
-            chars = app.push(CharacterSelectScene(app))
-            modes = app.push(ModeSelectScene(app))
-            out = {
-                "play": start.find_button("play").rect.center,
-                "character": chars.find_button(f"char_{first}").rect.center,
-                "build": modes.find_button("mode_build").rect.center,
-                "back": modes.find_button("back").rect.center,
-            }
-            app.state["character"] = first
-            scene = app.push(BuildAFaceScene(app, first))
-            out["stroke"] = canvas_stroke_points(scene, "mouth_upper", "smile")
-            out["frown"] = canvas_stroke_points(scene, "mouth_upper", "frown")
-            rig = scene.character.rig
-            rows = [i for i, j in enumerate(rig.joints) if j.region.startswith("mouth")]
-            joints = np.array([j.neutral for j in rig.joints], np.float64)[rows]
-            px = scene.view.camera.project(joints)[:, :2]
-            ar = scene.avatar_rect
-            x0, y0 = px.min(axis=0) - 12
-            x1, y1 = px.max(axis=0) + 12
-            out["mouth"] = (int(ar.x + x0), int(ar.y + y0), int(x1 - x0), int(y1 - y0))
-            out["sketch"] = tuple(scene.sketch_rect)
-            out["avatar"] = tuple(ar)
-        finally:
-            app.close()
-    return out
 
 
 @pytest.fixture()
