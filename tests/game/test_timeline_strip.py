@@ -143,6 +143,19 @@ def test_export(face, fmt):
         k.duration = 0.25
     tap_button(app, scene, "export")
     tap_button(app, app.top, fmt)
+    card = app.top
+    assert card.name == "export" and card.phase == "rendering" and card.total == 9
+    seen = []
+    for _ in range(20):  # a few frames per update: the progress is visible
+        app.step(DT, [])
+        seen.append(card.done)
+        if card.phase != "rendering":
+            break
+    assert card.phase == "saved", card.phase
+    assert 0 < seen[0] < 9 and seen[-1] == 9
+    assert card.path == scene.last_export and card.path.parent.is_dir()
+    assert not list(card.path.parent.glob(".*part*"))  # the temporary file was renamed
+    tap_button(app, card, "ok")
     assert app.top is scene
     out = scene.last_export
     assert out.exists() and out.suffix == f".{fmt}"
@@ -153,6 +166,24 @@ def test_export(face, fmt):
     diff = np.abs(frames[0, ..., :3].astype(int) - frames[-1, ..., :3].astype(int)).mean()
     assert diff > 0.5  # the face moved
     assert app.event_log.count("timeline_exported") == 1
+
+
+def test_export_failure_is_a_calm_card_and_leaves_no_file(face, monkeypatch):
+    from game.scenes import export as export_module
+
+    app, scene = face
+    _three_keys(app, scene)
+
+    def broken(path, fps=15):
+        raise OSError("No space left on device")
+
+    monkeypatch.setattr(export_module, "open_writer", broken)
+    tap_button(app, scene, "export")
+    tap_button(app, app.top, "gif")
+    card = app.top
+    assert card.phase == "failed" and not card.path.exists()
+    tap_button(app, card, "ok")
+    assert app.top is scene
 
 
 def test_two_fingers_on_two_keys_do_not_interfere(face):
