@@ -10,7 +10,10 @@ its own thread as in play) fed by a file-backed source: scikit-image's astronaut
 - ``game.become_latency_ms_p95`` (and ``_median``): from the frame's capture (the worker's
   monotonic stamp as it reads the frame) to the flip of the first screen showing its pose;
 - ``game.become_source_fps``: frames analysed per second; ``game.become_renders_per_s``: avatar
-  re-renders per second (the avatar is re-rendered for every new pose)."""
+  re-renders per second (the avatar is re-rendered for every new pose);
+  ``game.become_cpu_ms_per_frame``: the CPU time the whole process (UI, analysis and renderer
+  threads) spent per frame shown — what the pipeline costs whatever else the machine runs: at
+  most 2 × 33 ms on two free cores sustains 30 fps, at most 33 ms even on one."""
 
 from __future__ import annotations
 
@@ -53,7 +56,7 @@ def speed(seconds: float = 10.0, warmup: float = 2.0, source_fps: float = 60.0) 
             while True:
                 now = time.perf_counter()
                 if not measuring and now - start >= warmup:
-                    measuring, t0 = True, now
+                    measuring, t0, cpu0 = True, now, time.process_time()
                     renders0, seq0 = scene.view.renders, scene.worker.seq
                 if measuring and now - t0 >= seconds:
                     break
@@ -68,6 +71,7 @@ def speed(seconds: float = 10.0, warmup: float = 2.0, source_fps: float = 60.0) 
                         latencies.append((flipped - scene.shown_t) * 1000.0)
                 clock.tick(60)
             elapsed = time.perf_counter() - t0
+            cpu = time.process_time() - cpu0
             renders = scene.view.renders - renders0
             analysed = scene.worker.seq - seq0
             backend = scene.view.backend
@@ -80,6 +84,7 @@ def speed(seconds: float = 10.0, warmup: float = 2.0, source_fps: float = 60.0) 
         "game.become_latency_ms_median": round(float(np.median(lat)), 1),
         "game.become_source_fps": round(analysed / elapsed, 1),
         "game.become_renders_per_s": round(renders / elapsed, 1),
+        "game.become_cpu_ms_per_frame": round(1000.0 * cpu / max(shown, 1), 1),
         "game.become_render_backend": backend,
     }
 

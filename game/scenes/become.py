@@ -23,6 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pygame
 
 from game.avatar_view import AvatarView
@@ -66,6 +67,7 @@ class BecomeView(AvatarView):
         return cam.orbit(target, distance * self.zoom * max(1.0, h / w), self.yaw, self.pitch, w, h)
 
 
+SUBPIXEL = 3e-4  # of the head's size: about a quarter of a pixel in the avatar's render
 RENDER_FRACTION = 0.78  # the avatar's render square, as a share of its panel's shorter side
 
 
@@ -119,6 +121,9 @@ class BecomeScene(UIScene):
         self.pose_seq = 0  # the analysed frame the performer's pose comes from
         self.pose_t: float | None = None
         self.take = None  # the last recording's Timeline
+        self._drawn = None  # the joints of the avatar image on screen
+        self._last_key = None  # what the screen shows (draw skips an unchanged screen)
+        self._last_pointer = -1e9
         super().__init__(app)
 
     # --- layout ---------------------------------------------------------------------------
@@ -331,6 +336,7 @@ class BecomeScene(UIScene):
         self.app.pop()
 
     def pointer(self, ev: Pointer) -> None:
+        self._last_pointer = self.app.time
         self.ui.pointer(ev)
 
     # --- texts ----------------------------------------------------------------------------
@@ -367,12 +373,43 @@ class BecomeScene(UIScene):
             self._static = layer
         return self._static
 
+    def _screen_key(self, surface) -> tuple:
+        """Everything the screen shows; the same key as the last frame: nothing to redraw."""
+        stage = self.stage
+        return (
+            id(surface),
+            surface.get_size(),
+            id(self.view.surface(self._joints_to_draw())) if self.view is not None else None,
+            self.worker.latest()[0],
+            stage,
+            self.status_text(),
+            self.countdown.number,
+            round(self.countdown.fraction, 2) if stage == "countdown" else 0,
+            round(self.calibration.progress, 2),
+            round(self.recorder.elapsed(self.app.time), 1) if stage == "record" else 0,
+            self.face_ok,
+            tuple(
+                (b.visible, b.icon_name, b.toggled)
+                for b in self.ui.widgets
+                if hasattr(b, "icon_name")
+            ),
+        )
+
     def draw(self, surface) -> None:
+        # The camera brings at most 30-60 new poses a second while the game draws at 60 Hz: an
+        # unchanged screen is left as it is (the display keeps it), which halves the drawing
+        # on a 2-core machine. Only when this scene is alone on top and no press is showing.
+        alone = self.app.top is self and self.app.corner_progress() <= 0.0
+        recent = self.app.time - self._last_pointer < 0.6
+        key = self._screen_key(surface)
+        if alone and not recent and key == self._last_key:
+            return
+        self._last_key = key if alone else None
         static = self._static_layer(surface.get_size())
         surface.blit(static, (0, 0))
         ar = self.avatar_rect
         if self.view is not None:
-            surface.blit(self.view.surface(self.performer.joints), self.render_rect)
+            surface.blit(self.view.surface(self._joints_to_draw()), self.render_rect)
             self.shown_seq, self.shown_t = self.pose_seq, self.pose_t
         else:
             draw_card(surface, ar.inflate(-60, -220), self.status_text(), "face", self.s)
@@ -386,6 +423,16 @@ class BecomeScene(UIScene):
         self.ui.draw(surface)
         if stage in ("record", "countdown"):
             self._draw_record_ring(surface)
+
+    def _joints_to_draw(self):
+        """The performer's joints, unless they moved less than a quarter of a pixel since the
+        last render (a still face costs no render; the avatar on screen is that pose)."""
+        joints = self.performer.joints
+        drawn = self._drawn
+        if drawn is not None and np.abs(joints - drawn).max() < SUBPIXEL * self.character.rig.size:
+            return drawn
+        self._drawn = joints
+        return joints
 
     def _draw_card(self, surface) -> None:
         cr = self.card_rect
@@ -425,14 +472,14 @@ class BecomeScene(UIScene):
 
     def _draw_countdown(self, surface) -> None:
         ar = self.avatar_rect
-        r = self.px(64)
+        r = self.px(50)
         disc = pygame.Surface((2 * r, 2 * r), pygame.SRCALPHA)
         pygame.draw.circle(disc, (*theme.PANEL, 225), (r, r), r)
         pygame.draw.arc(disc, (*REC_RED, 255), disc.get_rect().inflate(-8, -8), math.pi / 2,
                         math.pi / 2 + 2 * math.pi * (1 - self.countdown.fraction), 8)  # fmt: skip
-        centre = (ar.centerx, ar.bottom - r - self.px(16))  # under the chin, the face stays seen
+        centre = (ar.centerx, ar.bottom - r - self.px(8))  # under the chin, the face stays seen
         surface.blit(disc, disc.get_rect(center=centre))
-        theme.text(surface, str(self.countdown.number), centre, self.px(84), REC_RED)
+        theme.text(surface, str(self.countdown.number), centre, self.px(68), REC_RED)
 
     def _draw_record_ring(self, surface) -> None:
         rect = self.record_button.rect.inflate(self.px(18), self.px(18))
