@@ -502,6 +502,9 @@ class App:
         indicator = getattr(self, "storage_indicator", None)  # game/scenes/therapist.py
         if indicator is not None:
             indicator(self.screen)
+        from game.widgets.session_end import draw_session_end
+
+        draw_session_end(self, self.screen)  # the planned length is over: a gentle signal
         self._draw_corner_hint()
         self.frames += 1
 

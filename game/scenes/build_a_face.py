@@ -360,8 +360,18 @@ class BuildAFaceScene(UIScene):
         self.chooser_open = not self.chooser_open
         self._sync_widgets()
 
+    def _popover_open(self) -> bool:
+        return self.strip.selected is not None and self.key_buttons[0].visible
+
+    def close_popovers(self) -> None:
+        """Close the key popover (duration, easing) and the character chooser."""
+        self.strip.selected = None
+        self.chooser_open = False
+        self._sync_widgets()
+
     def switch_character(self, cid: str) -> None:
         self.chooser_open = False
+        self.strip.selected = None  # the key popover does not follow into another character
         if cid != self.character.id and cid in self.chars:
             self.character = self.chars[cid]
             self.editor.set_character(self.character)
@@ -511,6 +521,8 @@ class BuildAFaceScene(UIScene):
             else:
                 self.play_t = self.strip.playhead * tl.duration
             self.playing = True
+            self.strip.selected = None  # nothing covers the avatar while it plays
+            self.chooser_open = False
             self.app.event_log.record(
                 "timeline_played", keys=len(self.keys), duration=tl.duration, loop=self.loop
             )
@@ -616,6 +628,12 @@ class BuildAFaceScene(UIScene):
             if not any(b.hit(ev.x, ev.y) for b in self.chooser_buttons + [self.char_button]):
                 self.chooser_open = False
                 self._sync_widgets()
+        if ev.kind == DOWN and self._popover_open():
+            # a tap anywhere but the popover or the timeline closes the key popover
+            if not self.popover_rect.collidepoint(ev.x, ev.y) and not self.strip.rect.collidepoint(
+                ev.x, ev.y
+            ):
+                self.close_popovers()
         if self.ui.pointer(ev):
             if ev.kind in (UP, CANCEL):
                 self._sync_widgets()

@@ -1,4 +1,5 @@
 import numpy as np
+import pygame
 import pytest
 
 from engine.pose import Pose
@@ -599,3 +600,38 @@ def test_mimic_starts_from_a_fresh_neutral_face(face):
     mimic.back()
     assert app.state["face"]["history"].pose is kept
     assert app.push(BuildAFaceScene(app)).editor.pose.curves  # Build-a-Face's face is intact
+
+
+def test_a_gentle_signal_when_the_planned_session_length_is_over(face):
+    """A clock badge glows at the top of the screen (pixels change there, nothing else) and a
+    soft note plays once, when the session's planned length has run out; play goes on."""
+    from types import SimpleNamespace
+
+    app, scene = face
+    left = [60.0]
+    runner = SimpleNamespace(
+        ended=False,
+        time_left=lambda: left[0],
+        session=SimpleNamespace(id=7),
+        config=SimpleNamespace(length_min=15.0),
+        attempt=None,
+        end_attempt=lambda **kw: None,
+        begin_attempt=lambda *a, **kw: None,
+    )
+    app.state["therapist_session"] = runner
+    app.step(DT)
+    before = pygame.surfarray.array3d(app.screen).copy()
+    assert app.event_log.count("session_time_over") == 0
+    left[0] = -1.0
+    app.step(DT)
+    app.step(DT)
+    after = pygame.surfarray.array3d(app.screen)
+    changed = np.argwhere(np.abs(after.astype(int) - before.astype(int)).sum(axis=2) > 30)
+    w, h = app.size
+    assert len(changed) > 200
+    assert changed[:, 1].max() < h * 0.16 and abs(changed[:, 0].mean() - w / 2) < w * 0.05
+    assert app.event_log.count("session_time_over") == 1  # once, not every frame
+    assert app.sounds.played.count("soft") == 1
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))  # the game goes on
+    assert "mouth_upper" in scene.editor.pose.curves
+    app.state.pop("therapist_session")

@@ -196,3 +196,26 @@ def test_two_fingers_on_two_keys_do_not_interfere(face):
     app.step(DT, [gi.finger(gi.UP, 2, c.centerx, c.centery - 200, size)])  # removes key 2
     app.step(DT, [gi.finger(gi.UP, 1, *a.center, size)])  # a tap on key 0
     assert len(scene.keys) == 2 and scene.strip.selected == 0
+
+
+def test_the_key_popover_closes_on_a_tap_elsewhere_on_play_and_on_a_character_switch(face):
+    app, scene = face
+    _three_keys(app, scene)
+
+    def open_popover():
+        tap(app, *scene.strip.tile_rect(1).center)
+        assert scene.strip.selected == 1 and scene.find_button("duration_plus").visible
+
+    open_popover()
+    tap_button(app, scene, "duration_plus")  # inside the popover: it stays open
+    assert scene.strip.selected == 1
+    tap(app, *scene.avatar_rect.center)  # elsewhere: closed
+    assert scene.strip.selected is None and not scene.find_button("duration_plus").visible
+    open_popover()
+    tap_button(app, scene, "play")
+    assert scene.playing and scene.strip.selected is None
+    tap_button(app, scene, "play")  # pause
+    open_popover()
+    other = next(c for c in scene.chars if c != scene.character.id)
+    scene.switch_character(other)
+    assert scene.strip.selected is None and not scene.find_button("duration_plus").visible
