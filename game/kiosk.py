@@ -195,6 +195,7 @@ class Supervisor:
             stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
+            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
         )
         self.starts += 1
         log.info("game started (pid %d, start %d)", self.child.pid, self.starts)
@@ -214,6 +215,15 @@ class Supervisor:
             self.tail.append(line)
             sys.stderr.write(f"[game {child.pid}] {line}\n")
         sys.stderr.flush()
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec (Linux): SIGTERM when the supervisor dies, even by SIGKILL, so
+    no game is left behind that nobody supervises."""
+    import ctypes
+
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
 
 
 def play_command(extra: Sequence[str] = ()) -> list[str]:
