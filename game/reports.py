@@ -35,6 +35,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 CSV_SCHEMA = "buildaface.progress/1"
 
+# The seed's user study (sketch-express-thesis.txt): minutes to create a pose, novice vs expert.
+SEED_NOVICE_S = 2.43 * 60
+SEED_EXPERT_S = 1.96 * 60
+
 # Calm, colour-blind-friendly colours (Okabe-Ito), one per emotion.
 EMOTION_COLOURS = {
     "happy": "#E69F00",
@@ -96,6 +100,16 @@ class AttemptRow:
         """Whether the charts use this row (an interrupted attempt is only listed)."""
         return self.status in ("done", "abandoned")
 
+    @property
+    def created(self) -> bool:
+        """A pose the child made (not one saved straight from a preset tap)."""
+        return self.counts and not self.target_pose.startswith("preset:")
+
+    @property
+    def estimated(self) -> bool:
+        """Its emotion is the nearest preset's by the scorer, not a target."""
+        return self.target_pose.startswith("nearest:")
+
 
 @dataclass(frozen=True)
 class ScoreRow:
@@ -132,17 +146,27 @@ class Progress:
         attempts that reached a match."""
         acc: dict[int, list[float]] = defaultdict(list)
         for r in self.rows:
-            if r.counts and r.mode in ("build", "mimic") and r.time_to_success_s is not None:
+            if r.created and r.mode in ("build", "mimic") and r.time_to_success_s is not None:
                 acc[r.session].append(r.time_to_success_s)
         return [(s, median(v)) for s, v in sorted(acc.items())]
 
     def effort_per_pose(self) -> list[tuple[int, int, int, int]]:
-        """[(attempt id, curves created, modified, deleted)] for each build/mimic pose."""
+        """[(attempt id, curves created, modified, deleted)] for each build/mimic pose the
+        child created (a preset saved as it was is not a created pose)."""
         return [
             (r.attempt_id, r.curves_created, r.curves_modified, r.curves_deleted)
             for r in self.rows
-            if r.counts and r.mode in ("build", "mimic")
+            if r.created and r.mode in ("build", "mimic")
         ]
+
+    def modified_per_pose(self) -> list[tuple[int, float]]:
+        """[(session number, mean curves modified per created pose)]: the seed's effort trend
+        (editing is where 79 % of the clicks went)."""
+        acc: dict[int, list[int]] = defaultdict(list)
+        for r in self.rows:
+            if r.created and r.mode in ("build", "mimic") and r.status == "done":
+                acc[r.session].append(r.curves_modified)
+        return [(s, mean(v)) for s, v in sorted(acc.items())]
 
     def mirror_success_rate(self) -> list[tuple[int, float, int]]:
         """[(session number, successes / mirror attempts, mirror attempts)]."""
@@ -259,9 +283,27 @@ def render_figure(
     ttp = progress.time_to_pose()
     if ttp:
         xs, ys = zip(*ttp, strict=True)
-        ax.plot(xs, ys, marker="o", color="#0072B2")
-        ax.set_ylim(0, max(ys) * 1.2 + 1)
+        ax.plot(xs, ys, marker="o", color="#0072B2", label=_("this child"))
+        # the seed's user study: 2.43 min (novices) and 1.96 min (experts) per pose
+        for sec, name, style in (
+            (SEED_NOVICE_S, _("novices, seed study"), "--"),
+            (SEED_EXPERT_S, _("experts, seed study"), ":"),
+        ):
+            ax.axhline(sec, color="#999999", linestyle=style, linewidth=1, label=name)
+        ax.set_ylim(0, max(max(ys), SEED_NOVICE_S) * 1.2 + 1)
         ax.set_ylabel(_("seconds (median)"))
+        mpp = progress.modified_per_pose()
+        if mpp:
+            from matplotlib.ticker import MaxNLocator
+
+            twin = ax.twinx()
+            mx, my = zip(*mpp, strict=True)
+            twin.plot(mx, my, marker="s", color="#D55E00", label=_("curves modified per pose"))
+            twin.set_ylim(0, max(my) * 1.3 + 1)
+            twin.yaxis.set_major_locator(MaxNLocator(integer=True))
+            twin.set_ylabel(_("curves modified per pose"))
+            twin.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="upper left")
         _session_axis(ax, labels)
     else:
         _empty(ax, none)
@@ -279,8 +321,11 @@ def render_figure(
         ):
             ax.bar(x, values, bottom=bottom, color=colour, label=name)
             bottom = bottom + values
+        from matplotlib.ticker import MaxNLocator
+
         ax.set_xlabel(_("pose"))
         ax.set_ylabel(_("curves"))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # curves come whole
         ax.legend(fontsize=8)
         if len(effort) <= 20:
             ax.set_xticks(x)

@@ -457,12 +457,30 @@ class BuildAFaceScene(UIScene):
         self.editor.pose_saved(len(self.keys) - 1)
         runner = self._session()
         if runner is not None:  # this pose is done; the next one starts now
-            runner.end_attempt(success=True)
+            self._finish_attempt(runner)
             runner.begin_attempt(self.attempt_mode)
         self.strip.selected = None
         r = self.strip.tile_rect(len(self.keys) - 1)
         self.toast("check", r.center)
         self._sync_widgets()
+
+    def _finish_attempt(self, runner) -> None:
+        """The saved pose's attempt, with the emotion it was built for (game.pose_emotion):
+        the target, else the nearest preset (marked), a preset tap marked as a preset."""
+        from game.camera.match import preset_poses
+        from game.pose_emotion import pose_emotion
+
+        target = getattr(runner.attempt, "emotion", None)
+        pe = pose_emotion(
+            self.character,
+            self.editor.joints,
+            preset_poses(self.app),
+            target=target,
+            preset_tap=self.editor.preset_tap,
+        )
+        if pe.score is not None:
+            runner.score(pe.score)
+        runner.end_attempt(success=True, emotion=pe.emotion, target_pose=pe.target_pose)
 
     def tap_key(self, i: int) -> None:
         self.stop()

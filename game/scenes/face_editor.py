@@ -37,6 +37,7 @@ class FaceEditor:
         self._preview_for: Pose | None = None
         self._preview_joints = self._joints
         self.pose_started = now()
+        self.preset_tap: str | None = None  # the preset the pose is, unchanged since its tap
 
     @property
     def rig(self):
@@ -78,6 +79,7 @@ class FaceEditor:
     def _apply(self, kind: str, pose: Pose, region: str | None) -> None:
         self.preview_pose = None
         self.history = self.history.apply(kind, pose, region)
+        self.preset_tap = None  # any edit makes it the child's own pose
 
     def set_curve(self, region: str, curve, source: str = "canvas", samples: int = 0) -> None:
         """A new stroke's curve for ``region`` (replaces its old curve, Fig. 3.18)."""
@@ -128,9 +130,12 @@ class FaceEditor:
             return
         self._apply("d_changed", pose, region)
         self.log.record("d_changed", region=region, before=before, d=pose.d_factor(region))
+        # the exaggeration slider modifies the region's curve: it counts as a modification
+        self.log.record("curve_modified", region=region, via="d")
 
     def load_preset(self, name: str, pose: Pose) -> None:
         self._apply("preset", fit_pose(self.rig, pose).named(name), None)
+        self.preset_tap = name
         self.log.record("preset_used", preset=name)
 
     def load_pose(self, pose: Pose, source: str = "timeline") -> None:
@@ -148,6 +153,7 @@ class FaceEditor:
         if not self.history.can_undo:
             return False
         self.preview_pose = None
+        self.preset_tap = None
         self.history = self.history.undo()
         self.log.record("undo")
         return True
@@ -156,6 +162,7 @@ class FaceEditor:
         if not self.history.can_redo:
             return False
         self.preview_pose = None
+        self.preset_tap = None
         self.history = self.history.redo()
         self.log.record("redo")
         return True

@@ -133,6 +133,8 @@ class SessionRunner:
         success: bool | None = None,
         status: str = "done",
         time_to_success: float | None = None,
+        emotion: str | None = None,
+        target_pose: str | None = None,
     ) -> Attempt | None:
         """Finish the attempt in progress. ``success`` defaults to "a score reached the
         difficulty" (build mode without scores: pass it explicitly). ``time_to_success``:
@@ -153,7 +155,14 @@ class SessionRunner:
             if ref.id is None:  # its start was refused for good: nothing to finish
                 return None
             return storage.finish_attempt(
-                ref.id, success=ok, now=ended, scores=scores, time_to_success=tts, status=status
+                ref.id,
+                success=ok,
+                now=ended,
+                scores=scores,
+                time_to_success=tts,
+                status=status,
+                emotion=emotion,
+                target_pose=target_pose,
             )
 
         job = Job(write, f"result of attempt {ref.mode}")

@@ -508,8 +508,12 @@ class Storage:
         time_to_success: float | None = None,
         status: str = "done",
         counts: dict[str, int] | None = None,
+        emotion: str | None = None,
+        target_pose: str | None = None,
     ) -> Attempt:
-        """Write the attempt's result and its scores in one transaction.
+        """Write the attempt's result and its scores in one transaction. ``emotion`` /
+        ``target_pose``, when given, replace what the attempt started with (Build-a-Face knows
+        what a pose was built for only when it is saved).
 
         ``counts`` (curves_created / curves_modified / curves_deleted / clicks) default to the
         number of matching events logged for this attempt."""
@@ -551,6 +555,15 @@ class Storage:
                     attempt_id,
                 ),
             )
+            if emotion is not None or target_pose is not None:
+                b.execute(
+                    "UPDATE attempts SET emotion = ?, target_pose = ? WHERE id = ?",
+                    (
+                        emotion if emotion is not None else attempt.emotion,
+                        target_pose if target_pose is not None else attempt.target_pose,
+                        attempt_id,
+                    ),
+                )
         self.backend.release_attempt(attempt_id)
         return self.attempt(attempt_id)
 

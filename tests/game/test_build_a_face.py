@@ -524,6 +524,32 @@ def test_strokes_far_outside_the_window_stay_on_the_canvas(leo):
 # --- session hygiene ----------------------------------------------------------------------
 
 
+@pytest.fixture
+def session_app(tmp_path, monkeypatch):
+    """An App with real storage (SQLite), the therapist area installed and the shipped
+    characters (the scorer measures them)."""
+    from game.app import THERAPIST_AREA, App, CharacterProvider
+    from game.eventlog import MemoryEventLog
+    from game.scenes.therapist import install
+    from game.storage import open_storage
+
+    monkeypatch.setenv("BUILDAFACE_DATA_DIR", str(tmp_path / "data"))
+    monkeypatch.delenv("BUILDAFACE_DB_URL", raising=False)
+    app = App(
+        (1280, 720),
+        data_dir=tmp_path / "data",
+        event_log=MemoryEventLog(),
+        provider=CharacterProvider(),
+        gl="none",
+    )
+    storage = open_storage(data_dir=tmp_path / "data")
+    install(app, storage)
+    yield app
+    THERAPIST_AREA.clear()
+    app.close()
+    storage.close()
+
+
 def test_ending_a_session_leaves_nothing_of_the_child_in_memory(tmp_path, monkeypatch):
     """A child plays Build-a-Face (a face, a timeline), goes back to the menus, the therapist
     ends the session: no scene under the grown-ups' area and no kept state holds the face or
@@ -635,3 +661,84 @@ def test_a_gentle_signal_when_the_planned_session_length_is_over(face):
     drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))  # the game goes on
     assert "mouth_upper" in scene.editor.pose.curves
     app.state.pop("therapist_session")
+
+
+def test_saved_poses_carry_their_emotion_presets_are_presets_sliders_modify(session_app):
+    """Item 5: each saved Build-a-Face pose records the emotion it was built for (the nearest
+    preset by the scorer, marked as estimated, with that score), a preset tap saved as it is
+    counts as a preset (not a 2 s "created" pose), a slider change counts as a modification;
+    the report then shows Build-a-Face per emotion."""
+    from game import reports
+    from game.scenes.build_a_face import BuildAFaceScene
+    from game.storage.models import SessionConfig
+    from game.storage.session import SessionRunner
+
+    app = session_app
+    db = app.storage
+    clock = [1_765_000_000.0]
+    app.wall_clock = lambda: clock[0]
+    child = db.create_child("Rita", now=clock[0])
+    runner = SessionRunner.start(db, child, SessionConfig(), app.event_log, lambda: clock[0])
+    app.state["therapist_session"] = runner
+    scene = app.push(BuildAFaceScene(app))
+    app.step(DT)
+    # 1. a preset tap, saved as it is
+    tap_button(app, scene, "preset_joy")
+    clock[0] += 2.3
+    tap_button(app, scene, "save_pose")
+    # 2. a pose the child makes from an empty face: a big smile, then the exaggeration slider
+    tap_button(app, scene, "reset")
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    drag(app, canvas_stroke_points(scene, "mouth_lower", "smile"))
+    scene.editor.set_d("mouth_upper", 1.6)
+    clock[0] += 95.0
+    tap_button(app, scene, "save_pose")
+    runner.end()
+    a1, a2, *_ = db.attempts(session_id=runner.session.id)
+    assert a1.target_pose == "preset:joy" and a1.emotion == "happy"
+    assert a2.target_pose.startswith("nearest:") and a2.emotion is not None
+    assert a2.best_score is not None and 0 <= a2.best_score <= 100
+    assert a2.curves_created == 2 and a2.curves_modified >= 1  # the slider counted
+    progress = reports.child_progress(db, child.id)
+    assert a2.emotion in progress.scores_per_emotion()  # Build-a-Face appears per emotion
+    [(_, t)] = progress.time_to_pose()
+    assert t == pytest.approx(95.0, abs=1.0)  # the preset's 2.3 s is not a created pose
+    ids = [e[0] for e in progress.effort_per_pose()]
+    assert a2.id in ids and a1.id not in ids  # (the abandoned third pose is listed too)
+    assert progress.modified_per_pose() == [(1, a2.curves_modified)]
+
+
+def test_report_curves_chart_has_integer_ticks_and_the_seed_reference():
+    from game import reports
+
+    def row(i, session, modified, target=""):
+        return reports.AttemptRow(
+            "Rita",
+            session,
+            "",
+            i,
+            "build",
+            "happy",
+            target,
+            "",
+            60.0,
+            "done",
+            True,
+            100.0 + 10 * i,
+            50.0,
+            1,
+            modified,
+            0,
+            3,
+        )
+
+    rows = (row(1, 1, 1), row(2, 1, 2), row(3, 2, 0), row(4, 2, 1, "preset:joy"))
+    progress = reports.Progress("Rita", ((1, ""), (2, "")), rows)
+    assert progress.modified_per_pose() == [(1, 1.5), (2, 0.0)]  # the preset is not a pose
+    fig = reports.render_figure(progress)
+    curves = fig.axes[2]
+    ticks = [t for t in curves.get_yticks() if curves.get_ylim()[0] <= t <= curves.get_ylim()[1]]
+    assert ticks and all(float(t).is_integer() for t in ticks), ticks
+    time_ax = fig.axes[1]
+    levels = sorted(round(line.get_ydata()[0], 1) for line in time_ax.get_lines()[1:3])
+    assert levels == [round(reports.SEED_EXPERT_S, 1), round(reports.SEED_NOVICE_S, 1)]
