@@ -16,6 +16,7 @@ import logging
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pygame
 
@@ -33,6 +34,9 @@ from game.settings import (
 )
 from game.sound import Sounds
 
+if TYPE_CHECKING:
+    from game.scenes.base import Scene
+
 log = logging.getLogger(__name__)
 
 UPDATE_HZ = 60
@@ -44,48 +48,25 @@ CHILD_STATE = ("face",)  # app.state entries that belong to the child playing
 # name -> factory(app) -> Scene. The storage layer registers "therapist" here.
 THERAPIST_AREA: dict[str, Callable] = {}
 
+# The screens the App itself opens, by name -> factory(app) -> Scene: "start", "attract",
+# "pin_pad", "grownups" (game/scenes/__init__.py registers the game's own). The App knows
+# these names, never the scene classes, so scenes can import the App's module freely.
+ROUTES: dict[str, Callable] = {}
+
+
+def register_route(name: str, factory: Callable) -> None:
+    ROUTES[name] = factory
+
+
+def _route(name: str) -> Callable:
+    if name not in ROUTES:
+        import game.scenes  # noqa: F401  (registers the game's screens)
+    return ROUTES[name]
+
 
 def register_therapist_area(factory: Callable, name: str = "therapist") -> None:
     """Register the scene factory that a successful kiosk PIN opens."""
     THERAPIST_AREA[name] = factory
-
-
-class Scene:
-    """Base scene. Scenes get :class:`~game.input.Pointer`, ``Key`` and ``Wheel`` events from
-    the App; they never read pygame events or the wall clock themselves."""
-
-    opaque = True  # False: an overlay, the scene beneath is drawn first
-    name = "scene"
-    # True for scenes whose tap positions would give away what was typed (PIN pads, the name
-    # keyboard): their taps are logged without coordinates.
-    private_input = False
-
-    def __init__(self, app: App) -> None:
-        self.app = app
-        self.size = app.size
-
-    def enter(self) -> None:
-        """Called when the scene becomes the top of the stack (also after the one above pops)."""
-
-    def leave(self) -> None:
-        """Called when another scene covers it or it is removed."""
-
-    def layout(self, size: tuple[int, int]) -> None:
-        self.size = size
-
-    def pointer(self, ev: Pointer) -> None: ...
-
-    def key(self, ev: Key) -> None: ...
-
-    def wheel(self, ev: Wheel) -> None: ...
-
-    def update(self, dt: float) -> None: ...
-
-    def draw(self, surface: pygame.Surface) -> None: ...
-
-    def back(self) -> None:
-        """The child pressed "back" (or Escape outside the kiosk)."""
-        self.app.pop()
 
 
 class CharacterProvider:
@@ -296,15 +277,11 @@ class App:
 
     # --- navigation helpers used by scenes --------------------------------------------------
     def go_start(self) -> None:
-        from game.scenes.start import StartScene
-
-        self.reset(StartScene(self))
+        self.reset(_route("start")(self))
 
     def go_attract(self) -> None:
-        from game.scenes.attract import AttractScene
-
         self.forget_child()  # the face is cleared for the next child
-        self.reset(AttractScene(self))
+        self.reset(_route("attract")(self))
 
     def forget_child(self) -> None:
         """Nothing of the child stays in memory (a session ends, the idle reset, another
@@ -313,25 +290,17 @@ class App:
         for key in CHILD_STATE:
             self.state.pop(key, None)
         if len(self.scenes) > 1:
-            from game.scenes.start import StartScene
-
             top = self.scenes[-1]
-            self.scenes[:] = [StartScene(self), top]
+            self.scenes[:] = [_route("start")(self), top]
         self.event_log.record("child_forgotten")
 
     def open_pin_pad(self) -> None:
-        from game.scenes.pin_pad import PinPadScene
-
-        if not isinstance(self.top, PinPadScene):
-            self.push(PinPadScene(self))
+        if getattr(self.top, "name", None) != "pin_pad":
+            self.push(_route("pin_pad")(self))
 
     def open_therapist_area(self) -> Scene:
         """Push the registered therapist area (or the built-in grown-ups fallback)."""
-        factory = THERAPIST_AREA.get("therapist")
-        if factory is None:
-            from game.scenes.grownups import GrownUpsScene
-
-            factory = GrownUpsScene
+        factory = THERAPIST_AREA.get("therapist") or _route("grownups")
         self.event_log.record("kiosk_unlock")
         return self.push(factory(self))
 
@@ -485,10 +454,8 @@ class App:
     def _check_idle(self) -> None:
         if not self.kiosk:
             return
-        from game.scenes.attract import AttractScene
-
         idle_s = self.settings.idle_minutes * 60.0
-        if self.time - self.last_input >= idle_s and not isinstance(self.top, AttractScene):
+        if self.time - self.last_input >= idle_s and getattr(self.top, "name", None) != "attract":
             self.event_log.record("idle_reset", idle_s=idle_s)
             self.last_input = self.time
             self.go_attract()

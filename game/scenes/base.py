@@ -2,13 +2,55 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import pygame
 
-from game.app import Scene
-from game.input import Pointer
+from game.input import Key, Pointer, Wheel
 from game.widgets import theme
 from game.widgets.base import Group
 from game.widgets.button import Button
+
+if TYPE_CHECKING:
+    from game.app import App
+
+
+class Scene:
+    """Base scene. Scenes get :class:`~game.input.Pointer`, ``Key`` and ``Wheel`` events from
+    the App; they never read pygame events or the wall clock themselves."""
+
+    opaque = True  # False: an overlay, the scene beneath is drawn first
+    name = "scene"
+    # True for scenes whose tap positions would give away what was typed (PIN pads, the name
+    # keyboard): their taps are logged without coordinates.
+    private_input = False
+
+    def __init__(self, app: App) -> None:
+        self.app = app
+        self.size = app.size
+
+    def enter(self) -> None:
+        """Called when the scene becomes the top of the stack (also after the one above pops)."""
+
+    def leave(self) -> None:
+        """Called when another scene covers it or it is removed."""
+
+    def layout(self, size: tuple[int, int]) -> None:
+        self.size = size
+
+    def pointer(self, ev: Pointer) -> None: ...
+
+    def key(self, ev: Key) -> None: ...
+
+    def wheel(self, ev: Wheel) -> None: ...
+
+    def update(self, dt: float) -> None: ...
+
+    def draw(self, surface: pygame.Surface) -> None: ...
+
+    def back(self) -> None:
+        """The child pressed "back" (or Escape outside the kiosk)."""
+        self.app.pop()
 
 
 def ui_scale(size: tuple[int, int]) -> float:

@@ -2,8 +2,9 @@ import pygame
 import pytest
 
 from game import app as app_module
-from game.app import CORNER_HOLD_S, Scene
+from game.app import CORNER_HOLD_S
 from game.scenes.attract import AttractScene
+from game.scenes.base import Scene
 from game.scenes.grownups import GrownUpsScene
 from game.scenes.pin_pad import PinPadScene
 from game.scenes.start import StartScene
