@@ -39,11 +39,9 @@ MIRROR = tuple(
     for i, f in enumerate(FEATURES)
 )
 
-# A typical adult neutral face in face-frame units (inter-ocular distances) for the dlib
-# 68-point model, used when there is no calibration (a still photo). Estimated from frontal
-# portraits (matplotlib's Grace Hopper, whose faint smile was discounted, and anthropometric
-# proportions) and rounded: a prior, not a measurement of the child; calibrate when you can.
-HUMAN_NEUTRAL = np.array(
+# The first guesses (one portrait, anthropometric proportions), kept as the fallback when the
+# fitted parameter file cannot be read; HUMAN_NEUTRAL / HUMAN_RANGE below are the fitted ones.
+_GUESSED_NEUTRAL = np.array(
     [
         0.10,  # eye_open_R
         0.10,  # eye_open_L
@@ -59,8 +57,7 @@ HUMAN_NEUTRAL = np.array(
         0.00,  # mouth_roundness
     ]
 )
-# How far each feature typically moves from neutral in a full expression (same units).
-HUMAN_RANGE = np.array(
+_GUESSED_RANGE = np.array(
     [
         0.06,  # eye_open: wide open ~ +0.06, closed ~ -0.09
         0.06,
@@ -77,6 +74,31 @@ HUMAN_RANGE = np.array(
     ]
 )
 RELATIVE_LIMIT = 1.5  # relative features are clipped to [-1.5, 1.5]
+# an avatar's range is never below this (its presets may barely move a feature)
+AVATAR_RANGE_FLOOR = 0.5 * _GUESSED_RANGE
+
+
+def _fitted_human() -> tuple[np.ndarray, np.ndarray]:
+    """(neutral, range) fitted on labelled photos (analysis/fit.py -> fitted_params.json,
+    "human"): the median raw features of the neutral photos, and per feature how far real
+    expressions move it (the 90th percentile of |raw - neutral| over the other photos)."""
+    import json
+    from pathlib import Path
+
+    try:
+        human = json.loads(Path(__file__).with_name("fitted_params.json").read_text())["human"]
+        neutral = np.array([float(human["neutral"][f]) for f in FEATURES])
+        spread = np.array([float(human["range"][f]) for f in FEATURES])
+    except (OSError, ValueError, KeyError, TypeError):
+        return _GUESSED_NEUTRAL, _GUESSED_RANGE
+    return neutral, spread
+
+
+# A typical adult neutral face in face-frame units (inter-ocular distances) for the dlib
+# 68-point model, used when there is no calibration (a still photo), and how far each feature
+# typically moves from it in an expression: fitted (see _fitted_human). A prior, not a
+# measurement of the child; calibrate when you can.
+HUMAN_NEUTRAL, HUMAN_RANGE = _fitted_human()
 
 
 def _p(points: np.ndarray, name: str) -> np.ndarray:
@@ -241,7 +263,7 @@ def range_from_samples(
 ) -> np.ndarray:
     """Per-feature range (F,): the largest |sample - neutral| over ``samples`` (e.g. a
     character's preset poses), never below ``floor`` (default half the human range)."""
-    floor = 0.5 * HUMAN_RANGE if floor is None else np.asarray(floor)
+    floor = AVATAR_RANGE_FLOOR if floor is None else np.asarray(floor)
     dev = [np.abs(np.asarray(s) - neutral) for s in samples]
     spread = np.max(np.stack(dev), axis=0) if dev else np.zeros(len(FEATURES))
     return np.maximum(spread, floor)

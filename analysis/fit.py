@@ -245,9 +245,11 @@ def prior_examples(photos, desc, neutral, index) -> Examples:
     )
 
 
-def calibrated_examples(photos, desc, index, every_pair: bool = True) -> Examples:
+def calibrated_examples(photos, desc, index, every_pair: bool = True, population=None,
+                        weight: float = 1.0) -> Examples:  # fmt: skip
     """Each photo with a *different* neutral photo of the same person (all of them when
-    ``every_pair``, else the first by file name): pairs of two neutral photos are the negatives."""
+    ``every_pair``, else the first by file name): pairs of two neutral photos are the negatives.
+    The neutral is ``weight`` x that photo + (1 - weight) x ``population`` (a shrunk estimate)."""
     index = [i for i in index if photos[i].points is not None]
     neutrals: dict[str, list[int]] = {}
     for i in sorted(index, key=lambda i: photos[i].file):
@@ -257,7 +259,8 @@ def calibrated_examples(photos, desc, index, every_pair: bool = True) -> Example
     for i in index:
         others = [j for j in neutrals.get(photos[i].person, []) if j != i]
         for j in others if every_pair else others[:1]:
-            rows.append(desc[i] - desc[j])
+            own = desc[j] if population is None else weight * desc[j] + (1 - weight) * population
+            rows.append(desc[i] - own)
             labels.append(EMOTION_PRESET[photos[i].emotion])
             persons.append(photos[i].person)
             src.append(i)
@@ -282,10 +285,21 @@ def person_folds(persons: Sequence[str], k: int = 5) -> np.ndarray:
 
 
 # --- fitting ----------------------------------------------------------------------------------
-def _balanced_weights(labels: np.ndarray) -> np.ndarray:
-    """Each class weighs the same in total (the photos are 1/3 happy, 1/3 neutral)."""
-    names, inv, counts = np.unique(labels, return_inverse=True, return_counts=True)
-    return (len(labels) / (len(names) * counts))[inv]
+# a calibrated face is placed by the prior's placement on (descriptor - the person's own calm
+# descriptor) (False), or by a placement fitted on such pairs (True: few people have them)
+CALIBRATED_OWN_FIT = False
+# one calm photo is a noisy estimate of a person's neutral: it is shrunk towards the fitted
+# human neutral by this weight (1: the photo alone)
+CALIBRATION_WEIGHT = 0.5
+BALANCE = 0.5  # class weights ~ count ** -BALANCE (1: every class alike, 0: as the photos come)
+
+
+def _balanced_weights(labels: np.ndarray, power: float | None = None) -> np.ndarray:
+    """Class weights ~ count ** -power (the photos are 1/3 happy, 1/3 neutral), mean 1."""
+    power = BALANCE if power is None else power
+    _names, inv, counts = np.unique(labels, return_inverse=True, return_counts=True)
+    w = (counts.astype(np.float64) ** -power)[inv]
+    return w * len(w) / w.sum()
 
 
 def fit_softmax(
@@ -436,6 +450,25 @@ def fit_scoring(placed: np.ndarray, labels: np.ndarray, presets) -> dict:
     }
 
 
+def fit_human(photos: Sequence[Photo]) -> dict:
+    """The human neutral (median raw features of the neutral photos) and range (per feature,
+    the 90th percentile of |raw - neutral| over the expression photos) for features.py."""
+    from analysis.features import FEATURES, raw_features
+
+    faces = [p for p in photos if p.points is not None]
+    raw = np.array([raw_features(p.points) for p in faces])
+    calm = np.array([p.emotion == "neutral" for p in faces])
+    neutral = np.median(raw[calm], axis=0)
+    spread = np.quantile(np.abs(raw[~calm] - neutral), 0.9, axis=0)
+    # sides alike (the R and L of a feature get their mean): mirroring must not change a score
+    from analysis.features import MIRROR
+
+    neutral = 0.5 * (neutral + neutral[list(MIRROR)])
+    spread = 0.5 * (spread + spread[list(MIRROR)])
+    return {"neutral": {f: round(float(v), 4) for f, v in zip(FEATURES, neutral, strict=True)},
+            "range": {f: round(float(v), 4) for f, v in zip(FEATURES, spread, strict=True)}}  # fmt: skip
+
+
 def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
     """Every parameter of analysis/fitted_params.json (see docs/analysis.md)."""
     from analysis.fitted import SCHEMA, FittedModel
@@ -448,6 +481,7 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
     calib = calibrated_examples(photos, desc, found)
     log.info("fitting on %d photos (%d calibrated pairs)", len(prior.label), len(calib.label))
     placed_oof = out_of_fold(prior, presets, k)
+    prior_placement = fit_placement(prior, presets)
     params = {
         "schema": SCHEMA,
         "fitted_on": {
@@ -458,9 +492,11 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
         },  # fmt: skip
         "neutral": np.round(neutral, 6).tolist(),
         "placements": {
-            "prior": fit_placement(prior, presets),
-            "calibrated": fit_placement(calib, presets),
+            "prior": prior_placement,
+            "calibrated": fit_placement(calib, presets) if CALIBRATED_OWN_FIT else prior_placement,
         },
+        "calibration_weight": CALIBRATION_WEIGHT,
+        "human": fit_human(photos),
         "scoring": fit_scoring(placed_oof, prior.label, presets),
         "presets": {n: np.round(v, 5).tolist() for n, v in presets.items()},
         "distribution": {"levels": list(LEVELS), "same": [], "other": []},
@@ -477,6 +513,127 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
     params["distribution"]["other"] = [round(float(np.quantile(other, q)), 2) for q in LEVELS]
     params["calm"]["limit"] = round(float(np.quantile(calm, 0.1)), 2)
     return params
+
+
+# --- person-disjoint validity ------------------------------------------------------------------
+def _auc(pos: np.ndarray, neg: np.ndarray) -> float:
+    pos, neg = np.asarray(pos, dtype=np.float64), np.asarray(neg, dtype=np.float64)
+    if len(pos) == 0 or len(neg) == 0:
+        return float("nan")
+    order = np.argsort(np.concatenate([pos, neg]), kind="mergesort")
+    ranks = np.empty(len(order))
+    values = np.concatenate([pos, neg])[order]
+    # average ranks for ties
+    i = 0
+    while i < len(values):
+        j = i
+        while j + 1 < len(values) and values[j + 1] == values[i]:
+            j += 1
+        ranks[order[i : j + 1]] = 0.5 * (i + j) + 1
+        i = j + 1
+    return float((ranks[: len(pos)].sum() - len(pos) * (len(pos) + 1) / 2) / (len(pos) * len(neg)))
+
+
+@dataclass(frozen=True)
+class Validity:
+    """Figures of one condition ("prior" or "calibrated") on held-out people."""
+
+    examples: int
+    top1: float  # over all photos of the six classes
+    top1_balanced: float  # the mean of the six classes' recalls
+    per_class: dict[str, float]
+    confusion: dict[str, dict[str, int]]  # true emotion -> predicted preset -> count
+    auc_joy: float  # joy score: happy vs neutral photos
+    auc_surprise: float
+    fold_top1: tuple[float, ...]
+    fold_auc_joy: tuple[float, ...]
+    fold_auc_surprise: tuple[float, ...]
+
+
+def _scores_against(model, placed: np.ndarray, presets, names) -> np.ndarray:
+    """(N, len(names)) overall scores of placed faces against presets (either side)."""
+    sub = {n: presets[n] for n in names}
+    out = np.zeros((len(placed), len(names)))
+    for i, p in enumerate(placed):
+        ranked = dict(model.match(p, sub))
+        out[i] = [ranked[n].overall for n in names]
+    return out
+
+
+def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None):
+    """Scores (N, 6) of every held-out example against the six presets, with labels, folds.
+
+    Per fold, everything is fitted on the training people only: the human neutral, the
+    placement, the meter. ``blend``: an optional hook (example photo indices (N,), labels,
+    scores (N, 6), train mask) -> scores, e.g. a classifier's probabilities blended in."""
+    from analysis.fitted import SCHEMA, FittedModel
+
+    persons = np.array([photos[i].person for i in found])
+    fold_of = dict(zip(persons, person_folds(persons, k), strict=True))
+    all_scores, all_labels, all_folds, all_photos = [], [], [], []
+    for f in range(k):
+        train = [i for i in found if fold_of[photos[i].person] != f]
+        test = [i for i in found if fold_of[photos[i].person] == f]
+        neutral = np.median(desc[[i for i in train if photos[i].emotion == "neutral"]], axis=0)
+        prior_tr = prior_examples(photos, desc, neutral, train)
+        if calibrated:
+            ex_te = calibrated_examples(photos, desc, test, False, neutral, CALIBRATION_WEIGHT)
+            ex_tr = calibrated_examples(photos, desc, train) if CALIBRATED_OWN_FIT else prior_tr
+        else:
+            ex_tr, ex_te = prior_tr, prior_examples(photos, desc, neutral, test)
+        placement = fit_placement(ex_tr, presets)
+        scoring = fit_scoring(place(placement, prior_tr.delta if not calibrated else ex_tr.delta),
+                              prior_tr.label if not calibrated else ex_tr.label, presets)  # fmt: skip
+        model = FittedModel({
+            "schema": SCHEMA, "neutral": neutral.tolist(),
+            "placements": {"prior": placement, "calibrated": placement}, "scoring": scoring,
+            "presets": {n: v.tolist() for n, v in presets.items()},
+            "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
+            "calm": {"limit": 0},
+        })  # fmt: skip
+        keep = np.isin(ex_te.label, SIX)
+        placed = place(placement, ex_te.delta[keep])
+        all_scores.append(_scores_against(model, placed, presets, SIX))
+        all_labels.append(ex_te.label[keep])
+        all_folds.append(np.full(int(keep.sum()), f))
+        all_photos.append(ex_te.photo[keep])
+    scores = np.vstack(all_scores)
+    labels, folds, src = (np.concatenate(a) for a in (all_labels, all_folds, all_photos))
+    if blend is not None:
+        scores = blend(src, labels, scores, folds)
+    return scores, labels, folds
+
+
+def validity(photos: Sequence[Photo], calibrated: bool = False, k: int = 5, blend=None,
+             presets=None) -> Validity:  # fmt: skip
+    """The issue's figures on person-disjoint folds (see ``_held_out``)."""
+    presets = presets or preset_features()
+    desc = descriptors(photos)
+    found = [i for i, p in enumerate(photos) if p.points is not None]
+    scores, labels, folds = _held_out(photos, desc, found, presets, calibrated, k, blend)
+    pred = np.array(SIX)[np.argmax(scores, axis=1)]
+    per_class = {c: float(np.mean(pred[labels == c] == c)) if np.any(labels == c) else float("nan")
+                 for c in SIX}  # fmt: skip
+    confusion = {c: {p: int(np.sum((labels == c) & (pred == p))) for p in SIX} for c in SIX}
+
+    def aucs(rows, emotion):
+        s = scores[rows, SIX.index(emotion)]
+        lab = labels[rows]
+        return _auc(s[lab == emotion], s[lab == "neutral"])
+
+    every = np.ones(len(labels), bool)
+    return Validity(
+        examples=len(labels),
+        top1=float(np.mean(pred == labels)),
+        top1_balanced=float(np.nanmean(list(per_class.values()))),
+        per_class=per_class,
+        confusion=confusion,
+        auc_joy=aucs(every, "joy"),
+        auc_surprise=aucs(every, "surprise"),
+        fold_top1=tuple(float(np.mean(pred[folds == f] == labels[folds == f])) for f in range(k)),
+        fold_auc_joy=tuple(aucs(folds == f, "joy") for f in range(k)),
+        fold_auc_surprise=tuple(aucs(folds == f, "surprise") for f in range(k)),
+    )
 
 
 DEFAULT_OUT = Path(__file__).with_name("fitted_params.json")

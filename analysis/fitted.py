@@ -173,25 +173,32 @@ class FittedModel:
         self.calm_limit = float(params["calm"]["limit"])
         self.presets = {k: np.asarray(v, dtype=np.float64) for k, v in params["presets"].items()}
         self.validity = params.get("validity", {})
+        # a person's calm face is shrunk towards the fitted human neutral by this weight
+        self.calibration_weight = float(params.get("calibration_weight", 1.0))
 
     @classmethod
     def from_params(cls, params: Mapping) -> FittedModel:
         return cls(params)
 
     # --- placing a face -------------------------------------------------------------------
-    def place_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None) -> np.ndarray:
+    def place_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None,
+                         weight: float | None = None) -> np.ndarray:  # fmt: skip
         """Avatar relative features (F,) of a human descriptor (D,) (or (N, D) -> (N, F));
-        ``neutral`` the person's own neutral descriptor (a calibration), or None for the
-        fitted human neutral."""
+        ``neutral`` the person's own neutral descriptor, or None for the fitted human neutral.
+        ``weight``: how much that neutral counts against the fitted one: 1 for a webcam
+        calibration (many frames of this very session); by default the fitted
+        ``calibration_weight`` for one calm photo taken another time (a noisy estimate)."""
         d = np.asarray(d, dtype=np.float64)
         if neutral is None:
             return self.placements["prior"].place(d - self.neutral)
-        return self.placements["calibrated"].place(d - np.asarray(neutral, dtype=np.float64))
+        w = self.calibration_weight if weight is None else float(weight)
+        own = w * np.asarray(neutral, dtype=np.float64) + (1.0 - w) * self.neutral
+        return self.placements["calibrated"].place(d - own)
 
     def place(self, points: np.ndarray, neutral: np.ndarray | None = None,
-              y_down: bool = True) -> np.ndarray:  # fmt: skip
+              y_down: bool = True, weight: float | None = None) -> np.ndarray:  # fmt: skip
         """Avatar relative features (F,) of a face's semantic points (S, 2) (image pixels)."""
-        return self.place_descriptor(descriptor(points, y_down), neutral)
+        return self.place_descriptor(descriptor(points, y_down), neutral, weight)
 
     # --- scoring --------------------------------------------------------------------------
     def score(self, placed: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Score:
@@ -219,11 +226,15 @@ class FittedModel:
         return sorted(ranked, key=lambda item: -item[1].overall)
 
     def calm_check(self, points: np.ndarray, y_down: bool = True) -> CalmCheck:
-        """Is this face (semantic points (S, 2)) calm enough to be the child's neutral?"""
+        """Is this face (semantic points (S, 2)) calm enough to be the child's neutral? It
+        must be placed nearest the neutral preset and score at least the fitted ``calm_limit``
+        against it (90 % of real neutral photos do); otherwise ``area`` and ``hint`` say what
+        is furthest from calm."""
         placed = self.place(points, None, y_down)
-        s = self.score(placed, np.zeros(len(FEATURES)))
+        ranked = self.match(placed)
+        s = self.score(placed, self.presets.get("neutral", np.zeros(len(FEATURES))))
+        ok = ranked[0][0] == "neutral" and s.overall >= self.calm_limit
         worst = min(s.areas, key=s.areas.get)
-        ok = s.overall >= self.calm_limit
         return CalmCheck(ok, s.overall, self.calm_limit, None if ok else worst,
                          None if ok or s.hint is None else s.hint.text)  # fmt: skip
 

@@ -250,8 +250,10 @@ class Analyzer:
                 self._calibration = None
         if self.model is not None:
             calibrated = self.neutral.source != "prior" and self.neutral.descriptor is not None
+            # a webcam calibration is this session's own calm face: it counts fully
+            weight = 1.0 if self.neutral.source == "calibrated" else None
             relative = self.model.place_descriptor(
-                desc, self.neutral.descriptor if calibrated else None
+                desc, self.neutral.descriptor if calibrated else None, weight
             )
         else:
             relative = self.neutral.relative(raw)

@@ -16,7 +16,7 @@ import time
 
 log = logging.getLogger(__name__)
 
-GROUPS = ("engine", "render", "analysis", "user_models", "game", "become", "storage")
+GROUPS = ("engine", "render", "analysis", "validity", "user_models", "game", "become", "storage")
 QUICK_ENV = "BUILDAFACE_BENCH_QUICK"
 
 

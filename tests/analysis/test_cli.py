@@ -100,14 +100,15 @@ def test_score_against_a_preset_and_a_pose_file(shipped_presets, astronaut_png, 
     save_pose(path, shipped_presets.load_preset("joy"))
     assert main([*args, "--pose", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["overall"] == pytest.approx(joy["overall"])
-    # the same photo as its own neutral is placed exactly on the neutral pose (the fitted
-    # placement is centred on the person's neutral), and no longer on joy
+    # the same photo as its own neutral (half of it: a calm photo is shrunk towards the fitted
+    # human neutral) moves her towards the neutral pose and away from joy
+    assert main([*args, "--pose", "neutral"]) == 0
+    prior = json.loads(capsys.readouterr().out)
     assert main([*args, "--pose", "neutral", "--neutral", str(astronaut_png)]) == 0
     calm = json.loads(capsys.readouterr().out)
-    assert calm["overall"] == 100 and calm["neutral"] == "image"
-    assert set(calm["areas"].values()) == {100}
+    assert calm["neutral"] == "image" and calm["overall"] > prior["overall"] + 5
     assert main([*args, "--pose", "joy", "--neutral", str(astronaut_png)]) == 0
-    assert json.loads(capsys.readouterr().out)["overall"] < joy["overall"] - 15
+    assert json.loads(capsys.readouterr().out)["overall"] < joy["overall"] - 3
     assert main([*args, "--pose", "no-such-pose"]) == 2
     assert "neither a pose file nor a preset" in capsys.readouterr().err
     assert (

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.features import (
+    AVATAR_RANGE_FLOOR,
     FEATURE_INDEX,
     FEATURES,
     HUMAN_RANGE,
@@ -80,7 +81,8 @@ def test_relative_features_are_zero_at_neutral_and_scaled_by_range():
     raw = raw_features(synthetic_face(), y_down=False)
     neutral = Neutral.from_raw(raw)
     np.testing.assert_allclose(neutral.relative(raw), 0.0, atol=1e-12)
-    open_raw = raw_features(synthetic_face(mouth_open=0.45 * 0.5), y_down=False)
+    half_range = 0.5 * HUMAN_RANGE[F["mouth_open"]]
+    open_raw = raw_features(synthetic_face(mouth_open=half_range), y_down=False)
     assert neutral.relative(open_raw)[F["mouth_open"]] == pytest.approx(0.5)
     # clipped at +-1.5
     assert relative_features(raw + 10, raw, HUMAN_RANGE).max() == 1.5
@@ -120,7 +122,7 @@ def test_range_from_samples_uses_the_largest_deviation_with_a_floor():
     s2[F["mouth_open"]] = -3.0
     r = range_from_samples(n, [s1, s2])
     assert r[F["mouth_open"]] == 3.0
-    assert r[F["eye_open_R"]] == pytest.approx(0.5 * HUMAN_RANGE[F["eye_open_R"]])
+    assert r[F["eye_open_R"]] == pytest.approx(AVATAR_RANGE_FLOOR[F["eye_open_R"]])
 
 
 @pytest.mark.parametrize("layout", sorted(LAYOUTS))

@@ -1,0 +1,265 @@
+"""The fitted scoring (analysis.fitted, analysis.fit): known answers on synthetic faces and on
+the committed parameters, the maths of the fitting, and real labelled photos (skipped, with a
+message, when ../shared/data/faces is absent)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from analysis.features import FEATURES, MIRROR
+from analysis.fit import (
+    SIX,
+    _auc,
+    _balanced_weights,
+    basis_poses,
+    fit_softmax,
+    person_folds,
+)
+from analysis.fitted import (
+    DESCRIPTOR,
+    FittedModel,
+    descriptor,
+    load_model,
+    mirror_descriptor,
+)
+from bench.validity import faces_dir
+from tests.analysis.conftest import synthetic_face, to_image
+
+
+@pytest.fixture
+def astronaut_png(tmp_path, astronaut_bgr):
+    import cv2
+
+    path = tmp_path / "astronaut.png"
+    cv2.imwrite(str(path), astronaut_bgr)
+    return path
+
+
+@pytest.fixture(scope="module")
+def model() -> FittedModel:
+    return load_model()
+
+
+def image_points(wider: float = 0.0, **kw) -> np.ndarray:
+    """A synthetic face in image pixels; ``wider`` moves each mouth corner outwards (IOD)."""
+    from analysis.layouts import SEMANTIC_INDEX
+
+    p = synthetic_face(**kw)
+    p[SEMANTIC_INDEX["mouth_corner_R"], 0] -= wider
+    p[SEMANTIC_INDEX["mouth_corner_L"], 0] += wider
+    return to_image(p)
+
+
+def test_the_descriptor_of_a_mirrored_face_is_the_mirrored_descriptor():
+    pts = image_points(brow_R=0.12, smile_L=0.1, mouth_open=0.2)
+    flipped = pts.copy()
+    flipped[:, 0] = 640 - flipped[:, 0]  # the image mirrored: the subject's R and L swap
+    from analysis.layouts import SEMANTIC_INDEX
+
+    names = list(SEMANTIC_INDEX)
+    swap = [names.index(n[:-1] + ("L" if n.endswith("R") else "R")) if n[-2:] in ("_R", "_L")
+            else i for i, n in enumerate(names)]  # fmt: skip
+    flipped = flipped[swap]
+    assert np.allclose(descriptor(flipped), mirror_descriptor(descriptor(pts)), atol=1e-9)
+    assert len(descriptor(pts)) == len(DESCRIPTOR)
+
+
+def test_a_face_at_its_own_neutral_is_placed_on_the_avatars_neutral(model):
+    calm = image_points()
+    # a webcam calibration counts fully (weight 1): the calm face itself is placed at 0
+    assert np.array_equal(model.place(calm, descriptor(calm), weight=1.0), np.zeros(len(FEATURES)))
+    # the fitted human neutral itself is placed at 0 too
+    assert np.allclose(model.place_descriptor(model.neutral), 0.0)
+    # one calm photo is shrunk towards the fitted neutral by the fitted weight
+    w = model.calibration_weight
+    assert 0 < w < 1
+    d = descriptor(calm)
+    halfway = model.place_descriptor(d - w * (d - model.neutral))
+    assert np.allclose(model.place(calm, d), halfway)
+
+
+def test_a_smile_is_placed_towards_joy_and_matched_to_joy(model):
+    calm = image_points()
+    smile = image_points(wider=0.15, smile_R=0.12, smile_L=0.12, mouth_open=0.1)
+    placed = model.place(smile, descriptor(calm), weight=1.0)
+    joy = model.presets["joy"]
+    lift = [FEATURES.index("lip_corner_lift_R"), FEATURES.index("lip_corner_lift_L")]
+    assert np.all(placed[lift] > 0.3) and np.all(joy[lift] > 0.3)
+    ranking = [name for name, _ in model.match(placed)]
+    assert ranking[0] == "joy"
+    s = dict(model.match(placed))
+    assert s["joy"].overall > s["neutral"].overall + 15 and s["joy"].overall > 50
+    assert s["surprise"].overall < s["joy"].overall - 30
+
+
+def test_raised_brows_and_an_open_mouth_are_surprise_not_joy(model):
+    calm = image_points()
+    wow = image_points(brow_R=0.15, brow_L=0.15, eyes=0.06, mouth_open=0.55)
+    ranked = dict(model.match(model.place(wow, descriptor(calm), weight=1.0)))
+    assert max(ranked, key=lambda n: ranked[n].overall) in ("surprise", "fear")
+    assert ranked["surprise"].overall > ranked["joy"].overall + 20
+
+
+def test_a_one_sided_preset_matches_on_either_side(model):
+    disgust = model.presets["disgust"]
+    flipped = disgust[list(MIRROR)]
+    assert not np.allclose(flipped, disgust)  # the sneer is one-sided
+    assert dict(model.match(flipped))["disgust"].overall == 100.0
+    assert model.score(flipped, disgust).overall < 100.0
+
+
+def test_the_score_distribution_gives_thresholds_it_can_invert(model):
+    d = model.distribution
+    assert d.same[len(d.same) // 2] > d.other[len(d.other) // 2] + 20  # same pairs score higher
+    for fraction in (0.3, 0.5, 0.7):
+        t = d.threshold_for(fraction)
+        assert d.fraction_same_reaching(t) == pytest.approx(fraction, abs=1e-6)
+    assert d.fraction_other_reaching(d.threshold_for(0.5)) < 0.25
+
+
+def test_calm_check_accepts_a_calm_face_and_refuses_a_broad_smile(model):
+    assert model.calm_check(image_points()).ok
+    grin = model.calm_check(image_points(wider=0.2, smile_R=0.15, smile_L=0.15, mouth_open=0.2))
+    assert not grin.ok and grin.area == "mouth" and grin.hint
+
+
+def test_the_parameter_file_is_small_and_says_what_it_was_fitted_on(model):
+    from analysis.fitted import PARAMS_PATH
+
+    assert PARAMS_PATH.stat().st_size < 200_000
+    on = model.params["fitted_on"]
+    assert on["faces"] > 1800 and on["people"] > 1000
+    with pytest.raises(ValueError, match="schema"):
+        FittedModel({"schema": "something else"})
+
+
+# --- the fitting's maths ------------------------------------------------------------------------
+def test_auc_known_answers():
+    assert _auc([3, 4], [1, 2]) == 1.0
+    assert _auc([1, 2], [3, 4]) == 0.0
+    assert _auc([1, 3], [2, 2]) == 0.5
+    assert _auc([2], [2]) == 0.5  # a tie counts half
+
+
+def test_person_folds_keep_each_person_in_one_fold_and_balance_sizes():
+    persons = ["a"] * 10 + ["b"] * 6 + ["c"] * 5 + [f"p{i}" for i in range(29)]
+    folds = person_folds(persons, 5)
+    for p in set(persons):
+        assert len({f for f, q in zip(folds, persons, strict=True) if q == p}) == 1
+    sizes = np.bincount(folds, minlength=5)
+    assert sizes.max() - sizes.min() <= 1 and sizes.sum() == 50
+
+
+def test_balanced_weights_give_every_class_the_same_total():
+    labels = np.array(["joy"] * 6 + ["anger"] * 2)
+    w = _balanced_weights(labels, 1.0)
+    assert w[:6].sum() == pytest.approx(w[6:].sum()) and w.mean() == pytest.approx(1.0)
+    assert np.allclose(_balanced_weights(labels, 0.0), 1.0)
+
+
+def test_softmax_fit_separates_separable_classes():
+    rng = np.random.default_rng(3)
+    x = np.vstack([rng.normal(-2, 0.5, (40, 2)), rng.normal(2, 0.5, (40, 2))])
+    y = np.array([0] * 40 + [1] * 40)
+    wb = fit_softmax(x, y, 2, np.ones(80), 1e-3)
+    logits = x @ wb[:-1] + wb[-1]
+    assert np.mean(np.argmax(logits, axis=1) == y) == 1.0
+
+
+def test_the_basis_holds_every_preset_and_the_mirror_of_the_one_sided_ones(model):
+    names, basis = basis_poses(model.presets)
+    assert set(SIX) <= set(names) and "disgust~mirror" in names
+    assert np.allclose(basis[names.index("disgust~mirror")], model.presets["disgust"][list(MIRROR)])
+
+
+# --- real labelled photos -----------------------------------------------------------------------
+needs_faces = pytest.mark.skipif(
+    not (faces_dir() / "labels.csv").is_file(),
+    reason=f"the labelled photos ({faces_dir()}) are absent",
+)
+
+
+def _photos(emotion: str, n: int, person: str | None = None) -> list[str]:
+    import csv
+
+    with open(faces_dir() / "labels.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if emotion in ("", r["emotion"])
+                and person in (None, r["person"])]  # fmt: skip
+    step = max(len(rows) // n, 1)
+    return [str(faces_dir() / "images" / r["file"]) for r in rows[::step][:n]]
+
+
+@needs_faces
+def test_real_happy_photos_score_joy_higher_than_real_neutral_photos(tracker):
+    from analysis.frames import load_image
+    from analysis.pipeline import Gate, analyze_image
+
+    model = load_model()
+
+    def joy_scores(emotion):
+        out = []
+        for path in _photos(emotion, 12):
+            r = analyze_image(load_image(path), tracker)
+            if r.gate is Gate.OK:
+                out.append(dict(model.match(r.relative))["joy"].overall)
+        return np.array(out)
+
+    happy, calm = joy_scores("happiness"), joy_scores("neutral")
+    assert len(happy) >= 10 and len(calm) >= 10
+    assert _auc(happy, calm) > 0.8 and np.median(happy) > np.median(calm) + 20
+
+
+@needs_faces
+def test_the_still_search_finds_small_tight_crops_the_plain_pass_misses(dlib_parts):
+    from analysis.faces import find_face
+    from analysis.frames import load_image
+
+    detector, landmarker = dlib_parts
+    found = {}
+    # two people whose photos are small, tight web crops (about 100 px, chin or brows cut off)
+    small = [p for who in ("FaridaJalal", "Dwarakish") for p in _photos("", 15, who)]
+    for path in small:
+        image = load_image(path)
+        if max(image.shape[:2]) > 200:
+            continue
+        face, how = find_face(image, detector, landmarker)
+        found[path] = how
+        if face is not None:  # the landmarks are mapped back onto the photo's own pixels
+            h, w = image.shape[:2]
+            centre = face.points.mean(axis=0)
+            assert 0 < centre[0] < w and 0 < centre[1] < h
+            assert 0.3 * w < face.box[2] - face.box[0] < 1.6 * w
+    assert len(found) >= 20
+    plain = sum(h == "plain" for h in found.values())
+    later = sum(h is not None and h != "plain" for h in found.values())
+    assert later >= 0.25 * len(found) and later + plain > 1.5 * plain, found
+
+
+# --- the command line ---------------------------------------------------------------------------
+def test_match_refuses_a_turned_head_with_a_clear_error(astronaut_png, monkeypatch, capsys):
+    from analysis import pipeline
+    from game.cli import main
+
+    monkeypatch.setattr(pipeline.GateLimits, "allows", lambda self, pose: False)
+    code = main(["match", "--image", str(astronaut_png), "--character", "boy", "--json"])
+    captured = capsys.readouterr()
+    assert code == 2 and "look at the camera" in captured.err
+    assert "NaN" not in captured.out and captured.out == ""
+
+
+def test_a_closed_pipe_ends_quietly(astronaut_png):
+    code = (
+        "import sys; from game.cli import main; "
+        f"sys.exit(main(['analyze', {str(astronaut_png)!r}, '--json']))"
+    )
+    proc = subprocess.run(
+        f"{sys.executable} -c {json.dumps(code)} | head -c 20",
+        shell=True, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.stdout.startswith("{")
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
