@@ -96,9 +96,13 @@ def _fitted_human() -> tuple[np.ndarray, np.ndarray]:
 
 # A typical adult neutral face in face-frame units (inter-ocular distances) for the dlib
 # 68-point model, used when there is no calibration (a still photo), and how far each feature
-# typically moves from it in an expression: fitted (see _fitted_human). A prior, not a
+# typically moves from it in an expression (FITTED_RANGE): fitted (see _fitted_human). A prior, not a
 # measurement of the child; calibrate when you can.
-HUMAN_NEUTRAL, HUMAN_RANGE = _fitted_human()
+HUMAN_NEUTRAL, FITTED_RANGE = _fitted_human()
+# The unit of the (unfitted) relative features and of the camera modes' calm-face and
+# stillness rules stays the first guess: the fitted range (FITTED_RANGE, ~1.6x wider for the
+# lip corners, ~0.6x for mouth opening) is what the fitted placement standardizes with.
+HUMAN_RANGE = _GUESSED_RANGE
 
 
 def _p(points: np.ndarray, name: str) -> np.ndarray:
