@@ -22,6 +22,7 @@ from game.input import CANCEL, DOWN, MOVE, UP, Pointer
 from game.scenes.base import UIScene
 from game.scenes.character_select import load_characters, thumbnails
 from game.scenes.face_editor import FaceEditor
+from game.scenes.timeline_controller import EASE_CYCLE, TimelineController
 from game.widgets import theme
 from game.widgets.base import Card
 from game.widgets.icons import icon
@@ -40,7 +41,6 @@ from game.widgets.timeline_strip import DURATION_RANGE, KeyEntry, TimelineStrip
 log = logging.getLogger(__name__)
 
 PRESET_ORDER = ("neutral", "joy", "sadness", "anger", "fear", "disgust", "surprise")
-EASE_CYCLE = ("cosine", "linear", "catmull-rom")
 EASE_ICON = {"cosine": "ease_smooth", "linear": "ease_linear", "catmull-rom": "ease_smooth"}
 THUMB = 112
 FACE_PREVIEW_EVERY = 4  # updates between live previews of a stroke drawn on the face
@@ -55,6 +55,15 @@ class BuildAFaceScene(UIScene):
     # Build-a-Face keeps the child's face and timeline while they visit the menus; a mode built
     # on it (Mimic) starts from a fresh neutral face and keeps nothing.
     keeps_face = True
+
+    # the timeline's state lives in its controller (game/scenes/timeline_controller.py)
+    keys = property(lambda self: self.tl.keys, lambda self, v: setattr(self.tl, "keys", v))
+    loop = property(lambda self: self.tl.loop, lambda self, v: setattr(self.tl, "loop", v))
+    playing = property(lambda self: self.tl.playing, lambda self, v: setattr(self.tl, "playing", v))
+    play_t = property(lambda self: self.tl.play_t, lambda self, v: setattr(self.tl, "play_t", v))
+    anim_pose = property(
+        lambda self: self.tl.anim_pose, lambda self, v: setattr(self.tl, "anim_pose", v)
+    )
 
     def __init__(self, app, character_id: str | None = None) -> None:
         self.chars = load_characters(app)
@@ -72,11 +81,7 @@ class BuildAFaceScene(UIScene):
         self.eraser = False
         self.face_mode = False
         self.chooser_open = False
-        self.keys: list[KeyEntry] = []
-        self.playing = False
-        self.play_t = 0.0
-        self.anim_pose: Pose | None = None
-        self.loop = True
+        self.tl = TimelineController()
         self.toasts: list[list] = []  # [icon, x, y, time left]
         self._face_tick = 0
         self._stroke_dirty = False
@@ -490,15 +495,14 @@ class BuildAFaceScene(UIScene):
         self._sync_widgets()
 
     def reorder_keys(self, i: int, j: int) -> None:
-        key = self.keys.pop(i)
-        self.keys.insert(j, key)
+        self.tl.reorder(i, j)
         self.strip.selected = j if self.strip.selected is not None else None
         self.app.event_log.record("timeline_reordered", source=i, target=j)
         self.app.sounds.play("edit")
         self._sync_widgets()
 
     def remove_key(self, i: int) -> None:
-        self.keys.pop(i)
+        self.tl.remove(i)
         self.strip.selected = None
         self.app.event_log.record("timeline_removed", index=i, remaining=len(self.keys))
         self.app.sounds.play("erase")
@@ -506,49 +510,40 @@ class BuildAFaceScene(UIScene):
             self.stop()
         self._sync_widgets()
 
-    def change_duration(self, delta: float) -> None:
+    def _selected_key(self) -> int | None:
         i = self.strip.selected
-        if i is None or i >= len(self.keys):
-            return
-        k = self.keys[i]
-        k.duration = float(np.clip(k.duration + delta, *DURATION_RANGE))
+        return i if i is not None and i < len(self.keys) else None
+
+    def change_duration(self, delta: float) -> None:
+        i = self._selected_key()
+        if i is not None:
+            self.tl.change_duration(i, delta)
 
     def cycle_ease(self) -> None:
-        i = self.strip.selected
-        if i is None or i >= len(self.keys):
-            return
-        k = self.keys[i]
-        k.ease = EASE_CYCLE[(EASE_CYCLE.index(k.ease) + 1) % len(EASE_CYCLE)]
-        self._sync_widgets()
+        i = self._selected_key()
+        if i is not None:
+            self.tl.cycle_ease(i)
+            self._sync_widgets()
 
     def timeline(self) -> Timeline:
-        return Timeline.from_durations(
-            [k.pose for k in self.keys],
-            [k.duration for k in self.keys],
-            [k.ease for k in self.keys],
-            loop=self.loop,
-        )
+        return self.tl.timeline()
 
     def toggle_play(self) -> None:
         if self.playing:
-            self.playing = False
-        elif len(self.keys) >= 2:
-            tl = self.timeline()
-            if self.strip.playhead is None or self.strip.playhead >= 0.999:
-                self.play_t = 0.0
-            else:
-                self.play_t = self.strip.playhead * tl.duration
-            self.playing = True
+            self.tl.pause()
+        elif self.tl.play(self.strip.playhead):
             self.strip.selected = None  # nothing covers the avatar while it plays
             self.chooser_open = False
             self.app.event_log.record(
-                "timeline_played", keys=len(self.keys), duration=tl.duration, loop=self.loop
+                "timeline_played",
+                keys=len(self.keys),
+                duration=self.timeline().duration,
+                loop=self.loop,
             )
         self._sync_widgets()
 
     def stop(self) -> None:
-        self.playing = False
-        self.anim_pose = None
+        self.tl.stop()
         self.strip.playhead = None
         if hasattr(self, "play_button"):
             self._sync_widgets()
@@ -558,13 +553,8 @@ class BuildAFaceScene(UIScene):
         self._sync_widgets()
 
     def scrub(self, f: float) -> None:
-        if len(self.keys) < 2:
-            return
-        self.playing = False
-        tl = self.timeline()
-        self.play_t = f * tl.duration
-        self.anim_pose = Timeline(tl.keys, False).sample(self.play_t, self.editor.rig)
-        self._sync_widgets()
+        if self.tl.scrub(f, self.editor.rig):
+            self._sync_widgets()
 
     def timelines_dir(self):
         """The child's own folder during a therapist's session (deleted with the child),
@@ -946,17 +936,11 @@ class BuildAFaceScene(UIScene):
                         self.editor.preview(self.editor.pose.with_curve(*result))
                         role["region"] = result[0]
         if self.playing:
-            self.play_t += dt
-            tl = self.timeline()
-            if not self.loop and self.play_t >= tl.duration:
-                self.play_t = tl.duration
-                self.playing = False
+            head, ended = self.tl.advance(dt, self.editor.rig)
+            if head is not None:
+                self.strip.playhead = head
+            if ended:
                 self._sync_widgets()
-            self.anim_pose = tl.sample(self.play_t, self.editor.rig)
-            if tl.duration > 0:
-                self.strip.playhead = (
-                    self.play_t % tl.duration if self.loop else self.play_t
-                ) / tl.duration
         for t in self.toasts:
             t[3] -= dt
         self.toasts = [t for t in self.toasts if t[3] > 0]
