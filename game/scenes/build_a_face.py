@@ -22,7 +22,7 @@ from game.input import CANCEL, DOWN, MOVE, UP, Pointer
 from game.scenes.base import UIScene
 from game.scenes.character_select import load_characters, thumbnails
 from game.scenes.face_editor import FaceEditor
-from game.scenes.timeline_controller import EASE_CYCLE, TimelineController
+from game.scenes.timeline_controller import TimelineController
 from game.widgets import theme
 from game.widgets.base import Card
 from game.widgets.icons import icon
