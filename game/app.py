@@ -541,6 +541,7 @@ class App:
 
         theme.font.cache_clear()  # fonts die with pygame.quit(); a later App makes new ones
         icons.icon.cache_clear()
+        self.sounds.close()
         pygame.quit()
 
     # --- screenshots -------------------------------------------------------------------------

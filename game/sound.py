@@ -132,6 +132,8 @@ class Sounds:
         self._sounds: dict = {}
         self._ready: bool | None = None
         self._opening: threading.Thread | None = None
+        self._mixer_lock = threading.Lock()
+        self._closed = False
         self.played: list[str] = []  # names asked for while enabled (tests)
 
     def open_in_background(self, timeout_s: float = PROBE_TIMEOUT_S) -> None:
@@ -146,11 +148,20 @@ class Sounds:
             if os.environ.get("SDL_AUDIODRIVER") != "dummy" and not probe_audio(timeout_s):
                 self._ready = False
                 return
-            if self._init() and self.music:
-                self.set_music(True)
+            with self._mixer_lock:  # close() waits for this, then pygame may quit
+                if self._closed:
+                    return
+                if self._init() and self.music:
+                    self.set_music(True)
 
         self._opening = threading.Thread(target=run, name="audio-open", daemon=True)
         self._opening.start()
+
+    def close(self) -> None:
+        """Before ``pygame.quit()``: waits for a mixer open in progress on the audio thread
+        (quitting SDL under it crashes) and stops a later one from starting."""
+        with self._mixer_lock:
+            self._closed = True
 
     def _init(self) -> bool:
         if self._ready is not None:

@@ -92,3 +92,29 @@ def test_the_window_is_never_presented_through_gl(tmp_path):
         assert not (app.screen.get_flags() & pygame.OPENGL)
     finally:
         app.close()
+
+
+def test_closing_while_the_audio_device_opens_never_crashes(tmp_path):
+    """The audio device opens on a thread; an App closed at once (pygame.quit) must wait for
+    it. Thirty Apps made and closed back to back, music on, in a child process (a crash there
+    would be a segfault)."""
+    import subprocess
+    import sys
+
+    script = f"""
+import pathlib
+from game.app import App
+from game.eventlog import MemoryEventLog
+from game.settings import Settings
+for i in range(30):
+    d = pathlib.Path({str(tmp_path)!r}) / str(i)
+    app = App((320, 240), data_dir=d, event_log=MemoryEventLog(), gl="none",
+              settings=Settings(music=True))
+    app.step(1 / 60)
+    app.close()
+print("ok")
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr[-2000:]
