@@ -80,7 +80,8 @@ class ReportScene(TherapistScene):
 
     def export(self, kind: str) -> None:
         folder = export_dir(self.app, self.child_id)
-        stem = export_stem(self.progress.child, self.app.wall_clock())
+        # the file name names the child by id, never by name (a folder listing, a USB stick)
+        stem = export_stem(f"child-{self.child_id}-report", self.app.wall_clock())
         try:
             if kind == "png":
                 path = reports.save_png(self.progress, folder / f"{stem}.png")

@@ -742,3 +742,16 @@ def test_report_curves_chart_has_integer_ticks_and_the_seed_reference():
     time_ax = fig.axes[1]
     levels = sorted(round(line.get_ydata()[0], 1) for line in time_ax.get_lines()[1:3])
     assert levels == [round(reports.SEED_EXPERT_S, 1), round(reports.SEED_NOVICE_S, 1)]
+
+
+def test_report_exports_name_the_child_by_id_never_by_name(session_app):
+    from game.scenes.therapist_report import ReportScene
+
+    app = session_app
+    child = app.storage.create_child("Beatriz Sousa", now=app.wall_clock())
+    report = app.push(ReportScene(app, child.id))
+    for kind in ("png", "pdf", "csv"):
+        report.export(kind)
+    names = [p.name for p in report.exported]
+    assert len(names) == 3 and all(n.startswith(f"child-{child.id}-report-") for n in names)
+    assert not any("Beatriz" in n or "Sousa" in n for n in names), names
