@@ -192,6 +192,56 @@ def validity(classifier, character: str = "boy", limit: int | None = None, folds
     }
 
 
+def fer_on_fitted_validity(classifier) -> dict[str, float | str]:
+    """bench/validity.py (the fitted scoring, fitted per fold on the training people only) with
+    and without the classifier blended in, on the same folds: the blend weight is chosen on the
+    training folds (by top-1) and applied to the held-out one (the ``blend`` hook)."""
+    from analysis.faces import DlibDetector, DlibLandmarker, find_face
+    from analysis.fit import SIX, load_photos
+    from bench import validity as bv
+
+    photos = load_photos(bv.faces_dir())
+    det, lm = DlibDetector(), DlibLandmarker()
+    cache: dict[int, np.ndarray] = {}
+    chosen: list[float] = []
+
+    def probs_of(i: int) -> np.ndarray:
+        if i not in cache:
+            img = cv2.imread(str(bv.faces_dir() / "images" / photos[i].file))
+            face, _ = find_face(img, det, lm) if img is not None else (None, None)
+            p = {} if face is None else classifier.emotion_probabilities(
+                classifier.classify(img, face.box))  # fmt: skip
+            cache[i] = np.array([p.get(n, 0.0) for n in SIX])
+        return cache[i]
+
+    def hook(src, labels, scores, folds):
+        prob = np.array([probs_of(int(i)) for i in src])
+        want = np.array([SIX.index(lab) for lab in labels])
+        out = np.array(scores, dtype=np.float64)
+        for f in np.unique(folds):
+            tr, te = folds != f, folds == f
+
+            def top1(w, rows=tr):
+                mixed = (1 - w) * scores[rows] + w * 100.0 * prob[rows]
+                return float(np.mean(np.argmax(mixed, axis=1) == want[rows]))
+
+            best = max(WEIGHTS, key=lambda w: (top1(w), -w))
+            chosen.append(best)
+            out[te] = (1 - best) * scores[te] + best * 100.0 * prob[te]
+        return out
+
+    without = bv.figures(photos)
+    with_ = bv.figures(photos, hook)
+    out: dict[str, float | str] = {}
+    for kind in ("prior", "calibrated"):
+        for fig in ("top1", "top1_balanced", "auc_joy", "auc_surprise"):
+            key = f"validity.{kind}.{fig}"
+            out[f"user_models.fitted_{kind}_{fig}_without"] = without[key]
+            out[f"user_models.fitted_{kind}_{fig}_with_fer"] = with_[key]
+    out["user_models.fitted_blend_weights"] = ",".join(f"{w:g}" for w in chosen)
+    return out
+
+
 def fit_box_convention(limit: int = 400, seed: int = 7) -> dict:
     """RetinaFace box -> dlib box (shift, scale: medians over faces both detectors find) fitted
     on the people with an even name hash, then checked on the others: how many faces the head-pose
@@ -337,7 +387,13 @@ def run(validity_limit: int | None = 600) -> dict[str, float | str]:
 if __name__ == "__main__":  # pragma: no cover
     import sys
 
-    if "--fit-box" in sys.argv:
+    if "--fitted-validity" in sys.argv:
+        with tempfile.TemporaryDirectory() as tmp:
+            from analysis.onnx_models import load_model
+
+            fer = load_model(install("fer", Path(tmp)))
+            print(json.dumps(fer_on_fitted_validity(fer), indent=2))
+    elif "--fit-box" in sys.argv:
         print(json.dumps(fit_box_convention(), indent=2))
     else:
         print(json.dumps(run(None if "--all" in sys.argv else 600), indent=2))
