@@ -276,7 +276,12 @@ def _run_play(line, argv, folder, env):
     finally:
         if proc.poll() is None:
             proc.terminate()
-            proc.communicate(timeout=30)
+            try:
+                proc.communicate(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()  # never leave a game running after the test (CI waits for it)
+                proc.communicate()
+                pytest.fail(f"{line!r} did not stop within 30 s of SIGTERM")
 
 
 @pytest.mark.parametrize("where, line", LINES, ids=[f"{w}: {ln}" for w, ln in LINES])
