@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 
 log = logging.getLogger(__name__)
 
-DEFAULT_MATCH = 60.0  # the score that counts as a match without a therapist's session
 AREA_KEYS = ("brows", "eyes", "mouth")
 
 # preset pose names -> the storage layer's emotion names (game/storage/models.py EMOTIONS)
@@ -25,13 +24,16 @@ EMOTION_PRESET = {v: k for k, v in PRESET_EMOTION.items()}
 
 
 def match_threshold(app) -> float:
+    """The therapist's difficulty in a session, else the fitted match (game.camera.match)."""
+    from game.camera.match import default_match
+
     runner = therapist_session(app)
     if runner is not None:
         try:
             return float(runner.config.difficulty)
         except (AttributeError, TypeError, ValueError):
             pass
-    return DEFAULT_MATCH
+    return default_match()
 
 
 def therapist_session(app):

@@ -53,30 +53,65 @@ class CalmVerdict:
     distance: float
 
 
-# Per-feature limits in feature ranges (relative to the human neutral) beyond which a calm
-# face reads as an expression; (feature names, reason, limit, sign): sign +1 means only a
-# change upwards counts (a smile lifts the corners; drooping corners are a calm face too).
+# Without the fitted scoring (no parameter file): per-feature limits in feature ranges
+# (relative to the prior neutral) beyond which a calm face reads as an expression; (feature
+# names, reason, limit): the mean of the features, upwards only.
 CALM_RULES = (
-    (("lip_corner_lift_R", "lip_corner_lift_L"), "smile", 1.0, +1),
-    (("mouth_width",), "smile", 1.4, +1),
-    (("mouth_open",), "mouth", 0.8, +1),
-    (("brow_raise_R", "brow_raise_L"), "brows", 1.6, +1),
+    (("lip_corner_lift_R", "lip_corner_lift_L"), "smile", 1.0),
+    (("mouth_width",), "smile", 1.4),
+    (("mouth_open",), "mouth", 0.8),
+    (("brow_raise_R", "brow_raise_L"), "brows", 1.6),
 )
 
 
-def judge_calm(raw: np.ndarray, prior=None) -> CalmVerdict:
-    """Is ``raw`` (F,) a calm face? Judged against the analysis layer's human neutral and its
-    spread (``prior``: a Neutral, default ``Neutral.prior()``): each rule of
-    :data:`CALM_RULES` compares the mean of its features, relative to the neutral, with its
-    limit; the worst rule decides."""
+def fitted_model():
+    """The analysis layer's fitted scoring (analysis.fitted), or None without one."""
+    try:
+        from analysis.fitted import load_model
+
+        return load_model()
+    except (ImportError, ValueError, OSError) as exc:
+        log.info("no fitted scoring for the calm face: %s", exc)
+        return None
+
+
+def _reason(placed: np.ndarray, worst_area: str) -> str:
+    """Which kind words fit a refused face placed in the avatar's features (F,)."""
+    from analysis.features import FEATURE_INDEX as F
+
+    if worst_area == "mouth":
+        corners = 0.5 * (placed[F["lip_corner_lift_R"]] + placed[F["lip_corner_lift_L"]])
+        return "smile" if corners > placed[F["mouth_open"]] else "mouth"
+    return "brows" if worst_area == "brows" else "face"
+
+
+def judge_calm(raw: np.ndarray, descriptor: np.ndarray | None = None, model=None) -> CalmVerdict:
+    """Is this face a calm face? With the fitted scoring (the default): the rule of
+    ``analysis.fitted.FittedModel.calm_check`` on the calm frames' median ``descriptor``: the
+    face, placed in the avatar's features against the fitted human neutral, must be nearest
+    the neutral preset and score at least the fitted calm limit against it (90 % of real
+    neutral photos do). ``distance``: (100 - score) / (100 - limit), 1.0 at the limit.
+    Without a fitted model (or a descriptor): :data:`CALM_RULES` on ``raw`` (F,)."""
+    model = fitted_model() if model is None else model
+    if model is not None and descriptor is not None:
+        from analysis.features import FEATURES
+
+        # analysis.fitted.FittedModel.calm_check's rule, on the calm frames' median descriptor
+        placed = model.place_descriptor(np.asarray(descriptor, np.float64), None)
+        nearest = model.match(placed)[0][0]
+        score = model.score(placed, model.presets.get("neutral", np.zeros(len(FEATURES))))
+        worst = min(score.areas, key=score.areas.get)
+        distance = (100.0 - score.overall) / max(100.0 - model.calm_limit, 1e-6)
+        if nearest == "neutral" and score.overall >= model.calm_limit:
+            return CalmVerdict(True, None, float(distance))
+        return CalmVerdict(False, _reason(placed, worst), float(max(distance, 1.0)))
     from analysis.features import FEATURE_INDEX, Neutral
 
-    prior = prior or Neutral.prior()
+    prior = Neutral.prior()
     rel = (np.asarray(raw, np.float64) - prior.values) / np.maximum(prior.scale, 1e-9)
     worst, reason = 0.0, None
-    for names, why, limit, sign in CALM_RULES:
-        v = float(np.mean([rel[FEATURE_INDEX[n]] for n in names])) * sign
-        d = v / limit
+    for names, why, limit in CALM_RULES:
+        d = float(np.mean([rel[FEATURE_INDEX[n]] for n in names])) / limit
         if d > worst:
             worst, reason = d, why
     return CalmVerdict(worst <= 1.0, None if worst <= 1.0 else reason, float(worst))
@@ -197,7 +232,10 @@ class CalibrationStep:
         from analysis.features import Neutral
 
         candidate = np.median(np.stack(self._samples), axis=0)
-        verdict = self.judge(candidate)
+        desc = None
+        if self._descriptors and len(self._descriptors) == len(self._samples):
+            desc = np.median(np.stack(self._descriptors), axis=0)
+        verdict = self.judge(candidate, desc)
         self.verdict = verdict
         if not verdict.ok:
             self.refusals += 1
@@ -215,9 +253,6 @@ class CalibrationStep:
             )
             self.app.sounds.play("soft")
             return False
-        desc = None
-        if self._descriptors and len(self._descriptors) == len(self._samples):
-            desc = np.median(np.stack(self._descriptors), axis=0)
         neutral = Neutral.from_raw(candidate, "calibrated", desc)
         self.neutral = neutral
         self.worker.control(lambda a: a.set_neutral(neutral))

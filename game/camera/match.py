@@ -8,6 +8,13 @@ import logging
 log = logging.getLogger(__name__)
 
 HOLD_S = 1.0  # mirror: hold a match this long to celebrate
+# The match and the stars are scores that given fractions of real same-emotion pairs reach
+# (the fitted score distribution: labelled photos against the preset of their own emotion,
+# out of fold; analysis.fitted.ScoreDistribution). Without a fitted model: these scores.
+MATCH_FRACTION = 2 / 3  # two thirds of real same-emotion pairs reach the match
+STAR_FRACTIONS = (0.9, MATCH_FRACTION, 1 / 3)  # one star, two stars (the match), three stars
+UNFITTED_MATCH = 60.0
+UNFITTED_STARS = (40.0, 60.0, 80.0)
 HOLD_DECAY = 2.0  # below the match, the held time drains at this rate (not reset at once)
 
 
@@ -32,27 +39,68 @@ def preset_poses(app) -> dict:
         return {}
 
 
-def measure_photo(features, photo, joints):
-    """The Score of the avatar posed with ``joints`` against ``photo`` (None without a face in
-    the photo or a measurable character)."""
+def fitted_model():
+    """The analysis layer's fitted scoring (analysis.fitted.load_model), None without one."""
+    try:
+        from analysis.fitted import load_model
+
+        return load_model()
+    except (ImportError, ValueError, OSError) as exc:
+        log.info("no fitted scoring: %s", exc)
+        return None
+
+
+def score_distribution():
+    """The fitted ScoreDistribution, or None without a fitted model."""
+    model = fitted_model()
+    return None if model is None else getattr(model, "distribution", None)
+
+
+def default_match() -> float:
+    """The score that counts as a match (without a therapist's choice): what
+    :data:`MATCH_FRACTION` of real same-emotion pairs reach."""
+    dist = score_distribution()
+    return UNFITTED_MATCH if dist is None else round(dist.threshold_for(MATCH_FRACTION), 1)
+
+
+def star_thresholds() -> tuple[float, ...]:
+    """The meter's stars: the scores :data:`STAR_FRACTIONS` of real same-emotion pairs reach."""
+    dist = score_distribution()
+    if dist is None:
+        return UNFITTED_STARS
+    return tuple(round(dist.threshold_for(f), 1) for f in STAR_FRACTIONS)
+
+
+def meter_score(face, target, mirrored: bool):
+    """The meter's Score of a face's relative features (F,) against a target's (F,): the
+    fitted meter (analysis.fitted: the same weights as its score distribution), else
+    analysis.scoring.compare."""
+    model = fitted_model()
+    if model is not None:
+        return model.score(face, target, mirrored)
     from analysis.scoring import compare
 
+    return compare(face, target, mirrored)
+
+
+def measure_photo(features, photo, joints):
+    """The Score of the avatar posed with ``joints`` against ``photo`` (None without a face in
+    the photo or a measurable character). The photo is the target: the areas its expression
+    moves count most (a neutral avatar is far from a broad smile, even with calm brows)."""
     if features is None or not photo.has_face:
         return None
     avatar = features.relative_joints(joints)
-    return compare(avatar, photo.relative, photo.mirrored)
+    return meter_score(avatar, photo.relative, photo.mirrored)
 
 
 def closest_emotion(photo, features, presets: dict) -> str | None:
     """The preset pose whose avatar features are closest to the photo's (its emotion name)."""
-    from analysis.scoring import compare
-
     if features is None or not photo.has_face or not presets:
         return None
     best, best_s = None, -1.0
     for name, pose in presets.items():
         try:
-            s = compare(features.target(pose).relative, photo.relative, photo.mirrored).overall
+            s = meter_score(photo.relative, features.target(pose).relative, photo.mirrored).overall
         except (ValueError, KeyError) as exc:
             log.info("preset %s not compared: %s", name, exc)
             continue

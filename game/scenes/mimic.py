@@ -18,7 +18,13 @@ import logging
 import pygame
 
 from game.camera.attempts import PRESET_EMOTION, AttemptLog, match_threshold
-from game.camera.match import avatar_features, closest_emotion, measure_photo, preset_poses
+from game.camera.match import (
+    avatar_features,
+    closest_emotion,
+    measure_photo,
+    preset_poses,
+    star_thresholds,
+)
 from game.camera.photo import Photo
 from game.camera.photo_panel import photo_background
 from game.camera.source import camera_threaded
@@ -81,7 +87,7 @@ class MimicScene(BuildAFaceScene):
         rect = pygame.Rect(left + self.px(8), y + self.px(6), right - left - self.px(16),
                            b - self.px(12))  # fmt: skip
         if self.meter is None:
-            self.meter = Meter(rect, horizontal=True)
+            self.meter = Meter(rect, horizontal=True, stars=star_thresholds())
         else:
             self.meter.rect = rect
         self._scored_for = None  # measure again for the new meter

@@ -26,7 +26,7 @@ from game.avatar_view import AvatarView
 from game.camera.attempts import PRESET_EMOTION, AttemptLog, match_threshold
 from game.camera.calibration import CalibrationStep
 from game.camera.hints import choose_hint
-from game.camera.match import HoldMatch, avatar_features, preset_poses
+from game.camera.match import HoldMatch, avatar_features, preset_poses, star_thresholds
 from game.camera.source import make_analyzer, open_camera, source_ok
 from game.camera.targets import default_targets
 from game.camera.texts import camera_message, choice_text, face_message
@@ -98,7 +98,7 @@ class MirrorScene(UIScene):
         self._calm_joints = None  # the avatar's calm face, shown while the child makes one
         self._closed = False
         self.message = ""
-        self.meter = Meter((0, 0, 100, 100), show_overall=True)
+        self.meter = Meter((0, 0, 100, 100), show_overall=True, stars=star_thresholds())
         self.meter.card = False
         self._static: pygame.Surface | None = None
         self._thumbs: dict = {}

@@ -527,3 +527,173 @@ def test_meter_eases_and_lights_stars_as_the_bar_reaches_them(app):
     for _ in range(120):
         m.update(DT)
     assert m.stars_earned("brows") == 0  # a star goes out again when the score drops
+
+
+# --- real labelled faces (../shared/data/faces): the meter follows the expression -----------
+def faces_dir():
+    import os
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    return Path(os.environ.get("BUILDAFACE_FACES", root.parent / "shared" / "data" / "faces"))
+
+
+def labelled_faces() -> dict:
+    """person -> emotion -> [file], from labels.csv; skips the test when the photos are absent."""
+    import csv
+    from collections import defaultdict
+
+    labels = faces_dir() / "labels.csv"
+    if not labels.is_file():
+        pytest.skip(f"the labelled photos are not at {faces_dir()} (set BUILDAFACE_FACES)")
+    out: dict = defaultdict(lambda: defaultdict(list))
+    with open(labels, encoding="utf-8", newline="") as fh:
+        for row in csv.DictReader(fh):
+            out[row["person"]][row["emotion"]].append(row["file"])
+    return out
+
+
+def webcam_frame(file: str) -> np.ndarray:
+    """A labelled photo as a 640×480 webcam frame (scaled to the frame's height, centred)."""
+    import cv2
+
+    img = cv2.imread(str(faces_dir() / "images" / file))
+    assert img is not None, file
+    h, w = img.shape[:2]
+    img = cv2.resize(img, (round(w * 480 / h), 480), interpolation=cv2.INTER_CUBIC)[:, :640]
+    frame = np.full((480, 640, 3), 128, np.uint8)
+    x0 = (640 - img.shape[1]) // 2
+    frame[:, x0 : x0 + img.shape[1]] = img
+    return frame
+
+
+class PhotoCamera:
+    """A file-backed camera showing one photo until ``show`` puts up another."""
+
+    def __init__(self, frame) -> None:
+        from analysis.frames import SourceState
+
+        self.frame = frame
+        self.state = SourceState.OK
+
+    def show(self, frame) -> None:
+        self.frame = frame
+
+    def read(self):
+        return self.frame
+
+    def close(self) -> None:
+        pass
+
+
+def preset_strokes(scene, name: str) -> list[list[tuple[float, float]]]:
+    """Window-pixel strokes along each canvas curve of the preset ``name``: what a child
+    drawing that expression on the sketch panel draws."""
+    from engine.curve import Curve
+
+    rig = scene.editor.rig
+    out = []
+    for region, curve in scene.app.provider.preset(name).curves.items():
+        if curve.kind != "canvas":
+            continue
+        pts = Curve(curve.points).sample(24)
+        px = scene.panel.canvas_points_px(rig.region(region).canvas, pts)
+        out.append([(float(x), float(y)) for x, y in px])
+    return out
+
+
+def draw_preset(app, scene, name: str) -> None:
+    tap_button(app, scene, "reset")
+    for stroke in preset_strokes(scene, name):
+        drag(app, stroke)
+    steps(app, 0.1)
+
+
+@pytest.fixture
+def girl_app(make_app):
+    from game.app import CharacterProvider
+
+    app = make_app(provider=CharacterProvider())
+    app.state["character"] = "girl"
+    app.state["camera_factory"] = lambda: StillSource(astronaut_bgr(), repeat=True)
+    app.state["camera_threaded"] = False
+    return app
+
+
+def test_the_match_and_the_stars_come_from_the_fitted_distribution(girl_app):
+    from analysis.fitted import load_model
+    from game.camera.match import MATCH_FRACTION, STAR_FRACTIONS
+
+    dist = load_model().distribution
+    scene = take_photo(girl_app)
+    assert scene.threshold == pytest.approx(dist.threshold_for(MATCH_FRACTION), abs=0.1)
+    assert dist.fraction_same_reaching(scene.threshold) == pytest.approx(2 / 3, abs=0.02)
+    assert dist.fraction_other_reaching(scene.threshold) < 0.2  # other emotions rarely do
+    stars = scene.meter.stars
+    assert stars[1] == scene.threshold  # the second star is the match
+    assert [round(dist.fraction_same_reaching(s), 2) for s in stars] == pytest.approx(
+        STAR_FRACTIONS, abs=0.02
+    )
+
+
+def test_ordinary_strokes_reproducing_the_photo_reach_the_match(girl_app):
+    """The astronaut smiles: on the shipped girl, one natural smile stroke reaches the match
+    (it scored 32 before the fitted scoring), the joy preset's strokes celebrate, the other
+    emotions' strokes stay below it, and doing nothing never counts."""
+    from game.cli.play import canvas_stroke_points
+
+    scene = take_photo(girl_app)
+    assert scene.score.overall < scene.threshold  # the unposed face is no match for a smile
+    steps(girl_app, 1.0)
+    assert girl_app.event_log.count("attempt_success") == 0
+    drag(girl_app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    steps(girl_app, 0.1)
+    assert scene.score.overall >= scene.threshold, scene.score.overall
+    assert scene.celebrate > 0 and girl_app.event_log.count("attempt_success") == 1
+    scores = {}
+    for name in ("joy", "surprise", "sadness", "anger", "fear", "disgust"):
+        draw_preset(girl_app, scene, name)
+        scores[name] = scene.score.overall
+    assert scores["joy"] >= scene.threshold + 10, scores
+    assert max(v for k, v in scores.items() if k != "joy") < scene.threshold, scores
+
+
+def test_the_photos_own_emotion_celebrates_on_real_photos(girl_app):
+    """Real people's photos (../shared/data/faces) in Mimic, as photo files (the fitted prior
+    neutral): the avatar posed as the preset of the photo's emotion (what the preset-like
+    strokes above draw) scores clearly higher than another emotion's pose, and a happy photo
+    celebrates the joy pose."""
+    from game.camera.photo import load_photo
+    from game.scenes.mimic import MimicScene
+
+    faces = labelled_faces()
+    people = sorted(p for p, e in faces.items() if e["happiness"] and e["surprise"])[:10]
+    provider = girl_app.provider
+    results = []
+    for person in people:
+        for emotion, preset, other in (("happiness", "joy", "surprise"),
+                                       ("surprise", "surprise", "joy")):  # fmt: skip
+            photo = load_photo(faces_dir() / "images" / faces[person][emotion][0])
+            if not photo.has_face:
+                continue
+            scene = girl_app.push(MimicScene(girl_app, photo))
+            girl_app.step(DT)
+            scores = {}
+            for name in (other, preset):
+                scene.editor.load_preset(name, provider.preset(name))
+                girl_app.step(DT)
+                scores[name] = scene.score.overall
+            ok = [e for e in girl_app.event_log.events if e["kind"] == "attempt_success"]
+            results.append((person, emotion, scores[preset], scores[other], len(ok)))
+            threshold = scene.threshold
+            girl_app.pop()
+            girl_app.event_log.events.clear()
+    happy = [r for r in results if r[1] == "happiness"]
+    surprised = [r for r in results if r[1] == "surprise"]
+    assert len(happy) >= 8 and len(surprised) >= 8, results  # faces found in most photos
+    assert np.mean([r[2] > r[3] + 10 for r in happy]) >= 0.8, happy
+    assert np.mean([r[2] >= threshold for r in happy]) >= 0.6, happy  # the joy pose matches
+    assert np.mean([r[4] >= 1 for r in happy]) >= 0.6, happy
+    # surprise is weaker on these small web photos (noisy labels, the fitted placement);
+    # still, the surprise pose wins on more than half of them
+    assert np.mean([r[2] > r[3] for r in surprised]) > 0.5, surprised

@@ -126,7 +126,7 @@ def test_no_camera_at_all(mapp):
     assert scene.worker.state.value == "closed"  # leaving closed the camera thread
 
 
-def accept_any(raw):
+def accept_any(raw, descriptor=None):
     """A calibration judge that takes any still face as calm (the flow, not the judgement:
     the judgement is tested on real photos below and on the astronaut's smile)."""
     from game.camera.calibration import CalmVerdict
@@ -460,7 +460,7 @@ def save_docs_screenshots(out, character: str = "girl") -> None:
     app.state.update(character=character, camera_threaded=False)
     app.state["camera_factory"] = lambda: StillSource(astronaut_bgr(), repeat=True)
     cap = app.push(PhotoCaptureScene(app, threaded=False))
-    steps(app, 0.4)
+    steps(app, 2.0)  # the ring half full
     app.screenshot(out / "mimic_calibrate.png")
     app.pop()
     scene = take_photo(app)
@@ -487,8 +487,10 @@ def save_docs_screenshots(out, character: str = "girl") -> None:
     app.pop()
     camera = StillSource(astronaut_bgr(), repeat=True)
     m = app.push(MirrorScene(app, threaded=False, threshold=50, source=camera))
-    steps(app, 0.4)
+    steps(app, 2.0)  # the avatar's calm face, the ring half full
     app.screenshot(out / "mirror_calibrate.png")
+    steps(app, 1.3)  # the astronaut's smile is no calm face
+    app.screenshot(out / "mirror_calm_refused.png")
     m.skip_calibration()
     steps(app, 0.8)
     app.screenshot(out / "mirror_match.png")
@@ -587,3 +589,106 @@ def test_each_camera_state_has_its_kind_words(mapp, state, text):
     assert scene.stage == "camera" and scene.status_text() == text
     assert scene.find_button("play_with_photo").visible
     mapp.screenshot(mapp.data_dir / "state.png")  # draws without a frame
+
+
+# --- real labelled faces: the meter follows the expression ---------------------------------
+def real_people(n: int = 8) -> list[tuple[str, dict]]:
+    """The first ``n`` people (by name) with a neutral, a happy and a surprised photo."""
+    from tests.game.test_mimic import labelled_faces
+
+    faces = labelled_faces()
+    people = sorted(p for p, e in faces.items() if all(e[k] for k in EXPRESSIONS + ("neutral",)))
+    return [(p, faces[p]) for p in people[:n]]
+
+
+EXPRESSIONS = ("happiness", "surprise")
+TARGET_OF = {"happiness": "joy", "surprise": "surprise"}
+
+
+def meter_on_real_faces(make_app, calibrate: bool, n: int = 8) -> list[dict]:
+    """Mirror on the shipped girl, a file-backed camera showing each person's photos: (the
+    neutral photo as the calm face when ``calibrate``) then the happy and the surprised
+    photo, each against the joy and the surprise target. One row per person and photo:
+    {person, expression, joy, surprise (overall scores), hint (on the other target)}."""
+    from game.app import CharacterProvider
+    from game.scenes.mirror import MirrorScene
+    from tests.game.test_mimic import PhotoCamera, webcam_frame
+
+    app = make_app(provider=CharacterProvider())
+    app.state["character"] = "girl"
+    rows = []
+    for person, photos in real_people(n):
+        camera = PhotoCamera(webcam_frame(photos["neutral"][0]))
+        scene = app.push(MirrorScene(app, threaded=False, calibrate=calibrate, source=camera))
+        names = [name for name, _pose in scene.targets]
+        if calibrate:
+            scene.calibration.intro_s, scene.calibration.hold_s = 0.0, 0.5  # quick, same rule
+            steps(app, 0.75)
+            if not scene.calibrated:  # a refused calm face: the grown-up skips
+                tap_button(app, scene, "skip_calibration")
+        for expression in EXPRESSIONS:
+            camera.show(webcam_frame(photos[expression][0]))
+            row = {"person": person, "expression": expression, "calibrated": scene.calibrated}
+            for target in ("joy", "surprise"):
+                scene.select(names.index(target))
+                steps(app, 0.35)
+                row[target] = None if scene.score is None else scene.score.overall
+                if target != TARGET_OF[expression]:
+                    row["hint"] = scene.hint
+            rows.append(row)
+        app.pop()
+    return rows
+
+
+def _margins(rows):
+    out = {}
+    for expression in EXPRESSIONS:
+        right, wrong = TARGET_OF[expression], "surprise" if expression == "happiness" else "joy"
+        out[expression] = [
+            r[right] - r[wrong] for r in rows
+            if r["expression"] == expression and r[right] is not None and r[wrong] is not None
+        ]  # fmt: skip
+    return out
+
+
+def test_the_meter_follows_real_faces_without_a_calm_face(make_app):
+    """Photos of real people (../shared/data/faces) driven through the real Mirror scene: the
+    target of the photo's own expression scores clearly higher than the other target, and
+    the hint on the wrong target names what matters most for it."""
+    rows = meter_on_real_faces(make_app, calibrate=False)
+    margins = _margins(rows)
+    for expression, m in margins.items():
+        assert len(m) >= 6, (expression, rows)  # the face was found in most photos
+        assert np.median(m) >= 25, (expression, m)
+        assert np.mean(np.array(m) > 5) >= 2 / 3, (expression, m)  # the labels are noisy
+    # on the surprise target, a happy face hears about the mouth (the area surprise moves
+    # most here), never "turn the corners of your mouth down"
+    hints = [r["hint"] for r in rows if r["expression"] == "happiness" and r["hint"]]
+    assert hints and all(h.area == "mouth" for h in hints), hints
+    assert not any(h.feature == "lip_corner_lift" and not h.relax for h in hints), hints
+
+
+def test_the_calm_face_judge_on_real_photos():
+    """The calm-face judge on labelled photos (../shared/data/faces): most real neutral faces
+    are accepted, smiles and surprise are refused far more often (the astronaut's broad smile
+    always: see the scene tests above)."""
+    from game.camera.calibration import judge_calm
+    from game.camera.photo import load_photo
+    from tests.game.test_mimic import faces_dir, labelled_faces
+
+    faces = labelled_faces()
+    rng = np.random.default_rng(5)
+    accepted = {}
+    for emotion in ("neutral", "happiness", "surprise"):
+        files = sorted(f for e in faces.values() for f in e[emotion])
+        verdicts = []
+        for f in rng.choice(files, 60, replace=False):
+            photo = load_photo(faces_dir() / "images" / f)
+            if photo.has_face:
+                verdicts.append(judge_calm(photo.result.raw, photo.result.descriptor).ok)
+        assert len(verdicts) >= 45, emotion
+        accepted[emotion] = float(np.mean(verdicts))
+    print("calm faces accepted", accepted)  # for docs/mimic_modes.md (pytest -s)
+    assert accepted["neutral"] >= 0.8, accepted
+    assert accepted["happiness"] <= accepted["neutral"] - 0.15, accepted
+    assert accepted["surprise"] <= accepted["neutral"] - 0.3, accepted
