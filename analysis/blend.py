@@ -20,7 +20,7 @@ from analysis.scoring import Score, compare
 
 # the emotions of the preset poses, which a classifier's labels are mapped onto
 EMOTIONS = ("neutral", "joy", "sadness", "anger", "fear", "disgust", "surprise")
-# bench/user_models.py --all: the weight chosen on each of 5 person-disjoint folds (fitted geometry)
+# the weight chosen on every person-disjoint fold (bench/user_models.py --fitted-validity)
 DEFAULT_BLEND = 0.4
 # a pose takes the emotion of its nearest preset when that preset scores at least CLEAR_SCORE
 # against it and beats the second nearest by CLEAR_MARGIN points

@@ -14,7 +14,9 @@ Figures:
 - validity, on the labelled photos (../shared/data/faces), person-disjoint folds: ``top1`` (the
   labelled emotion's preset ranked first by ``match``, six classes) and ``auc_joy`` (happiness
   vs neutral photos by their joy score), ``geometry`` alone and ``blended`` with the blend
-  weight chosen on the training folds (``blend_weights``: each fold's choice)."""
+  weight chosen on the training folds (``blend_weights``: each fold's choice). The committed
+  fitted parameters saw these photos; ``python -m bench.user_models --fitted-validity`` runs
+  bench/validity.py's per-fold refit with and without the classifier instead (minutes)."""
 
 from __future__ import annotations
 
