@@ -215,7 +215,7 @@ class MirrorScene(UIScene):
             icon_scale=0.7,
             radius=rb // 2,
         )
-        self.calm_rect = self.meter_rect.union(self.hint_rect).inflate(self.px(8), 0)
+        self.calm_rect = self.meter_rect.inflate(16, 16).union(self.hint_rect)  # covers both cards
         self.meter.rect = pygame.Rect(self.meter_rect)
         self._static = None
         self._sync()
