@@ -8,7 +8,8 @@ Each line is taken as written, in a temp folder with small real inputs:
 - every ``--option`` the line names, optional ones and other alternatives included, must be in
   the command's ``--help``;
 - a bare ``buildaface NAME`` that needs arguments names a command: its ``--help`` must work;
-- ``play`` must still be running after a few seconds (offscreen, a fresh data folder);
+- ``play`` and ``kiosk`` must still be running after a few seconds (offscreen, a fresh data
+  folder), and stop on SIGTERM;
 - ``bench`` runs once, every group, with ``BUILDAFACE_BENCH_QUICK=1`` (a smoke run), and must
   report no failed group; the other bench lines name only groups it ran.
 
@@ -292,7 +293,7 @@ def test_documented_command_runs(where, line, workdir):
         _options_are_in_help(line, argv, folder, env)
     if argv[:1] == ["bench"]:
         return _run_bench(line, argv, folder, env)
-    if argv[:1] == ["play"]:
+    if argv[:1] in (["play"], ["kiosk"]):  # both run until stopped: alive, then SIGTERM
         return _run_play(line, argv, folder, env)
     run = _cli(argv, folder, env)
     words = _command(argv)
