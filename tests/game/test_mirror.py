@@ -692,3 +692,13 @@ def test_the_calm_face_judge_on_real_photos():
     assert accepted["neutral"] >= 0.8, accepted
     assert accepted["happiness"] <= accepted["neutral"] - 0.15, accepted
     assert accepted["surprise"] <= accepted["neutral"] - 0.3, accepted
+
+
+def test_the_meter_follows_real_faces_after_a_calm_face(make_app):
+    """The same with each person's neutral photo as the calm face first (the real flow: the
+    calm-face step, then the faces)."""
+    rows = meter_on_real_faces(make_app, calibrate=True)
+    for expression, m in _margins(rows).items():
+        assert len(m) >= 6, (expression, rows)
+        assert np.median(m) >= 20, (expression, m)
+        assert np.mean(np.array(m) > 5) >= 2 / 3, (expression, m)
