@@ -7,11 +7,13 @@ Each line is taken as written, in a temp folder with small real inputs:
   made here (the astronaut photo, the boy's surface, a tiny ONNX model);
 - every ``--option`` the line names, optional ones and other alternatives included, must be in
   the command's ``--help``;
-- a bare ``buildaface NAME`` that needs arguments names a command: its ``--help`` must work;
+- a bare ``buildaface NAME`` that needs arguments names a command, and ``buildaface NAME
+  --option`` with no value names an option: its ``--help`` must work and list it;
 - ``play`` and ``kiosk`` must still be running after a few seconds (offscreen, a fresh data
-  folder), and stop on SIGTERM;
-- ``bench`` runs once, every group, with ``BUILDAFACE_BENCH_QUICK=1`` (a smoke run), and must
-  report no failed group; the other bench lines name only groups it ran.
+  folder), then their process group gets SIGTERM (not stopped within 30 s: a failure);
+- ``bench`` runs once, every default group, with ``BUILDAFACE_BENCH_QUICK=1`` (a smoke run),
+  and must report no failed group; a line naming a module outside the default groups runs it
+  the same way.
 
 A line that cannot be made runnable fails with what is missing: fix the doc or add the
 placeholder here."""
@@ -22,6 +24,7 @@ import json
 import os
 import re
 import shlex
+import signal
 import subprocess
 import sys
 import time
@@ -241,24 +244,42 @@ def _options_are_in_help(line, argv, folder, env):
 _bench_groups: set[str] = set()
 
 
+def _bench_modules() -> set[str]:
+    """Every benchmark `--only` accepts: the modules of bench/ with a run()."""
+    return {
+        p.stem
+        for p in (ROOT / "bench").glob("*.py")
+        if p.stem != "__init__" and "\ndef run(" in p.read_text(encoding="utf-8")
+    }
+
+
+def _bench_json(groups: list[str], folder, env) -> dict:
+    argv = ["bench", "--json", *(["--only", ",".join(groups)] if groups else [])]
+    run = _cli(argv, folder, env)
+    assert run.returncode == 0, f"{argv} (quick)\n{run.stdout[-2000:]}{run.stderr[-3000:]}"
+    figures = json.loads(run.stdout)
+    assert not [k for k in figures if k.endswith(".error")], figures
+    return figures
+
+
 def _run_bench(line, argv, folder, env):
     from bench import GROUPS
 
     named = re.search(r"--only\s+([\w,]+)", line)
     groups = set(named.group(1).split(",")) if named else set(GROUPS)
-    assert groups <= set(GROUPS), f"{line!r}: no bench group {groups - set(GROUPS)}"
-    if not _bench_groups:
-        run = _cli(["bench", "--json"], folder, env)
-        assert run.returncode == 0, (
-            f"bench --json (quick)\n{run.stdout[-2000:]}{run.stderr[-3000:]}"
-        )
-        figures = json.loads(run.stdout)
-        assert not [k for k in figures if k.endswith(".error")], figures
-        _bench_groups.update(k.split(".")[0] for k in figures)
+    unknown = groups - set(GROUPS) - _bench_modules()
+    assert not unknown, f"{line!r}: no bench group {unknown}"
+    if not _bench_groups:  # every default group once, quick
+        _bench_groups.update(k.split(".")[0] for k in _bench_json([], folder, env))
+    extra = sorted(groups - _bench_groups)  # a module outside the default set: its own run
+    if extra:
+        _bench_groups.update(k.split(".")[0] for k in _bench_json(extra, folder, env))
     assert groups <= _bench_groups, f"{line!r}: the bench run gave no figures for {groups}"
 
 
-def _run_play(line, argv, folder, env):
+def _run_long(line, argv, folder, env):
+    """A command that runs until stopped (the game, the kiosk supervisor and its game): it
+    must still be running after PLAY_ALIVE_S; then its whole process group is stopped."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "game", *argv],
         cwd=folder,
@@ -266,6 +287,7 @@ def _run_play(line, argv, folder, env):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        start_new_session=True,  # its own process group: a supervisor's game goes with it
     )
     try:
         deadline = time.monotonic() + PLAY_ALIVE_S
@@ -275,14 +297,16 @@ def _run_play(line, argv, folder, env):
             out, err = proc.communicate()
             pytest.fail(f"{line!r} stopped (rc {proc.returncode}) within {PLAY_ALIVE_S} s:\n{err}")
     finally:
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.communicate(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()  # never leave a game running after the test (CI waits for it)
-                proc.communicate()
-                pytest.fail(f"{line!r} did not stop within 30 s of SIGTERM")
+        try:
+            os.killpg(proc.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass  # the group is gone already
+        try:
+            proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)  # never leave a game running (CI waits for it)
+            proc.communicate()
+            pytest.fail(f"{line!r} did not stop within 30 s of SIGTERM")
 
 
 @pytest.mark.parametrize("where, line", LINES, ids=[f"{w}: {ln}" for w, ln in LINES])
@@ -293,12 +317,14 @@ def test_documented_command_runs(where, line, workdir):
         _options_are_in_help(line, argv, folder, env)
     if argv[:1] == ["bench"]:
         return _run_bench(line, argv, folder, env)
-    if argv[:1] in (["play"], ["kiosk"]):  # both run until stopped: alive, then SIGTERM
-        return _run_play(line, argv, folder, env)
+    if argv[:1] in (["play"], ["kiosk"]):
+        return _run_long(line, argv, folder, env)
     run = _cli(argv, folder, env)
     words = _command(argv)
     if run.returncode == 2 and argv == words and "required" in run.stderr:
         return  # a bare command name (its --help ran above)
+    if run.returncode == 2 and all(t.startswith("--") for t in argv[len(words) :]):
+        return  # `buildaface match --neutral` in prose names an option (checked in --help)
     assert run.returncode == 0, f"{where}: {line!r} → {argv}\n{run.stdout[-2000:]}{run.stderr}"
 
 
