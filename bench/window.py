@@ -6,8 +6,8 @@ driver, input through XTEST, every time read off screenshots of the X server.
 - ``window.avatar_ms``: the same move → the avatar's mouth changes on screen.
 - ``window.commit_ms``: releasing the stroke → the committed curve (its edit points) shows.
 
-Run alone: ``python -m bench.window`` (prints the figures), or ``buildaface bench --only
-window``. Needs Xvfb, xdotool and python-xlib (the Makefile installs them).
+Run alone: ``python -m bench.window`` (prints the figures; not one of ``buildaface bench``'s
+groups: it needs Xvfb, xdotool and python-xlib, which the Makefile installs).
 """
 
 from __future__ import annotations
