@@ -25,24 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.scoring import AREAS  # the meter's areas: hints speak of the same ones
+
 HINT_THRESHOLD = 0.2  # differences below this (in ranges) need no hint
 SMALL_CHANGE = 0.5  # below this many ranges a hint says "a bit" / "a little"
 RELAX_LIMIT = 0.3  # the target moves a feature "that way" when it is beyond this (ranges)
 OPEN_MOUTH = 0.5  # a target whose mouth_open is beyond this has an open mouth
 ACTIVE_BASE = 0.35  # weighting inside an area: ACTIVE_BASE + how far the target moves it
 
-AREAS: dict[str, tuple[str, ...]] = {
-    "brows": ("brow_raise_R", "brow_raise_L", "inner_brow_gap", "brow_tilt"),
-    "eyes": ("eye_open_R", "eye_open_L"),
-    "mouth": (
-        "mouth_open",
-        "mouth_width",
-        "lip_corner_lift_R",
-        "lip_corner_lift_L",
-        "jaw_drop",
-        "mouth_roundness",
-    ),
-}
 WEIGHTS = {
     "brow_raise": 1.0,
     "inner_brow_gap": 0.6,
