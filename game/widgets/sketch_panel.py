@@ -68,6 +68,19 @@ def fallback_face(size: tuple[int, int]) -> pygame.Surface:
     return pygame.transform.smoothscale(big, size)
 
 
+def canvas_points(rig, region: str, curve, pose):
+    """``curve``'s edit points in its region's canvas space, or None when it cannot be shown
+    there (a mesh or billboard curve that does not convert)."""
+    if curve.kind == "canvas":
+        return curve.points
+    from engine.solve import as_kind
+
+    try:
+        return as_kind(rig, region, curve, "canvas", pose).points
+    except Exception:
+        return None
+
+
 class SketchPanel:
     def __init__(self, rect, background_fn=None) -> None:
         self.rect = pygame.Rect(rect)
@@ -104,20 +117,13 @@ class SketchPanel:
     def point_spots(self, rig, pose) -> dict[str, np.ndarray]:
         """Region → its edit points' dots in window pixels (m, 2), fanned out (fan_out) over
         the whole panel, as drawn and as grabbed."""
-        from engine.solve import as_kind
-
         names, chunks = [], []
         for region in rig.regions:
             curve = pose.curves.get(region.name)
             if curve is None:
                 continue
-            try:
-                pts = (
-                    curve.points
-                    if curve.kind == "canvas"
-                    else as_kind(rig, region.name, curve, "canvas", pose).points
-                )
-            except Exception:  # a curve that cannot be shown on the panel is just not drawn
+            pts = canvas_points(rig, region.name, curve, pose)
+            if pts is None:  # a curve that cannot be shown on the panel is just not drawn
                 continue
             names.append(region.name)
             chunks.append(self.canvas_points_px(region.canvas, pts))
@@ -200,21 +206,14 @@ class SketchPanel:
     ) -> None:
         r = self.rect
         surface.blit(self.base(rig, hot), r.topleft)
-        from engine.solve import as_kind
-
         spots = self.point_spots(rig, pose) if show_points else {}
 
         for region in rig.regions:
             curve = pose.curves.get(region.name)
             if curve is None or region.name == (live or ""):
                 continue
-            try:
-                pts = (
-                    curve.points
-                    if curve.kind == "canvas"
-                    else as_kind(rig, region.name, curve, "canvas", pose).points
-                )
-            except Exception:  # a curve that cannot be shown on the panel is just not drawn
+            pts = canvas_points(rig, region.name, curve, pose)
+            if pts is None:  # a curve that cannot be shown on the panel is just not drawn
                 continue
             self._draw_curve(
                 surface,
