@@ -1,30 +1,33 @@
-"""Performance capture (issue 15, "Become the character"): a face's landmarks → canvas curves.
+"""Performance capture (issue 15, "Become the character"): a face → canvas curves → SKC.
 
-A child's face drives the avatar through the same stroke core as a drawn stroke: for every
-region of the standard rig, the child's landmarks of that area, in the face frame of
-:mod:`analysis.features` (origin between the eyes, x from the subject's right eye to the left
-one, y up, unit = the inter-ocular distance) and taken relative to the child's neutral shape,
-become that region's canvas curve::
+A child's face drives the avatar through the same stroke core as a drawn stroke. Each frame's
+human descriptor (:func:`analysis.fitted.descriptor`: the face-frame landmarks and raw features,
+and whatever else the fitted model reads) is placed by the **fitted human → avatar
+correspondence of the scoring** (:mod:`analysis.fitted`): per area, a softmax over the basis
+poses (the preset poses, and the mirror image of the one-sided disgust sneer) gives how much of
+each pose the face shows. For every region of the standard rig::
 
-    curve = the avatar's neutral canvas curve + gain ⊙ the child's displacement
+    curve = the avatar's neutral canvas curve
+            + BLEND × Σ_k (p_k(face) − p_k(neutral)) × (preset k's curve − the neutral curve)
+            + LIVELY × gain ⊙ the child's own landmark displacement
 
-and the result is an ordinary :class:`~engine.pose.Pose` of canvas curves, solved by
+with p the probabilities of the area that region belongs to (brows → the brows' model, lids →
+the eyes', the rest → the mouth's; one "face" model drives every region). Centred like the
+fitted placement (``Placement.place``), a face exactly at its neutral gives exactly the
+avatar's neutral, and the avatar's features are (to the solve's non-linearity) the features
+the fitted placement gives that face: the pose means what ``buildaface match`` says the face
+means. The result is an ordinary :class:`~engine.pose.Pose` of canvas curves, solved by
 ``engine.solve`` like any stroke. There is no second deformation path.
 
-- **Which landmarks drive which joint** is written down by hand (:data:`DRIVERS`): a brow
-  joint follows its brow point, an upper-lid joint the eye's opening (top − bottom), the lips
-  the mouth corners and the lip points, the chin the chin, the cheeks the mouth corner and the
-  lower lid (cheeks rise in a smile), the nose the nose base.
-- **How far** (the human → avatar correspondence) is fitted: per region group and axis, the
-  gain (canvas units per inter-ocular distance) is the ratio of how far the character's presets
-  move those joints to how far real labelled faces of the same emotions move their landmarks
-  (RMS over the emotions), so a child's fullest expression moves the avatar as far as its
-  presets do. The human side (the fitted neutral
-  shape, and per emotion the mean and second moment of each joint's driver displacement) is
-  in ``analysis/performance.json``, made by ``python -m analysis.performance_fit`` from the
-  labelled photos; the avatar side comes from the character's own presets at run time, so an
-  imported character with the standard layout gets its own gains without any photo.
-- **Limits**: each joint's displacement is clipped to 1.25 × the span its presets reach, and
+- **One neutral**: the fitted model's human neutral descriptor (no calibration), or the child's
+  calm descriptor shrunk towards it by the model's ``calibration_weight`` (a webcam calibration
+  of this very session counts fully: ``weight=1``, as in analysis.pipeline).
+- **Liveliness**: a fraction :data:`LIVELY` of the child's own landmark moves is added on top
+  (blinks, a single raised brow, the mouth opening while talking), the landmarks that drive
+  each joint written down by hand (:data:`DRIVERS`), the gain per region group and axis the
+  ratio of how far the presets move those joints to how far real faces move their landmarks
+  (the fitted descriptor spread). The fraction is fitted person-disjoint (docs/become.md).
+- **Limits**: each edit point's move is clipped to 1.25 × the span the basis poses reach, and
   each region is expressed in the widest deformation space (d) its presets use, so every
   recorded key is a pose the editor can show and edit (edit points inside their canvas).
 
@@ -35,29 +38,24 @@ child (the preview is mirrored)."""
 
 from __future__ import annotations
 
-import json
+import inspect
 import logging
 from collections.abc import Mapping
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from analysis.features import face_frame
+from analysis.fitted import DESCRIPTOR_INDEX, FittedModel, descriptor, load_model, mirror_descriptor
 from analysis.layouts import SEMANTIC_INDEX
 from engine.canvas import UNIT, canvas_to_model_xy, deformation_space, model_xy_to_canvas
 from engine.character import SEMANTIC_POINTS
 from engine.curve import edit_point_count, joint_edit_point_indices
-from engine.files import FileFormatError
 from engine.pose import Pose, RegionCurve
 from engine.rig import Rig
 from engine.solve import neutral_points
 
 log = logging.getLogger(__name__)
 
-SCHEMA = "buildaface.performance/1"
-PARAMS_PATH = Path(__file__).with_name("performance.json")
-EMOTIONS = ("anger", "disgust", "fear", "happiness", "neutral", "sadness", "surprise")
 # photo label -> the preset pose of that emotion
 LABEL_PRESET = {
     "anger": "anger",
@@ -68,10 +66,17 @@ LABEL_PRESET = {
     "sadness": "sadness",
     "surprise": "surprise",
 }
-# every gain times this: the cartoon moves a little more than the measured correspondence (1.5
-# was the best of 1, 1.5 and 2 on the cross-validated validity check, docs/become.md)
-EXAGGERATION = 1.5
-LIMIT_MARGIN = 1.25  # a joint may go this far beyond the span its presets reach
+# the fraction of the child's own landmark moves added to the fitted blend (fitted on the
+# labelled photos, person-disjoint: docs/become.md)
+LIVELY = 0.1
+# the fitted blend's weights times this (1: the placement's features exactly; more: the avatar a
+# little livelier than the placement's average face; fitted with LIVELY)
+BLEND = 1.3
+LIMIT_MARGIN = 1.25  # an edit point may go this far beyond the span the basis poses reach
+MIRROR_SUFFIX = "~mirror"  # analysis.fit's name for the mirror image of a one-sided basis pose
+# rig region group -> the fitted area whose probabilities move it (others: "mouth"; a model
+# with one area, e.g. "face", moves every region)
+REGION_AREA = {"brow": "brows", "lid": "eyes"}
 
 # joint -> ((semantic point, weight), ...), axes (x, y) it follows. Sides in semantic names are
 # the subject's own; ``{s}`` is the joint's side (R/L).
@@ -137,6 +142,10 @@ def mirror_shape(shape: np.ndarray) -> np.ndarray:
     return out
 
 
+_MOUTH = [SEMANTIC_INDEX[n] for n in SEMANTIC_POINTS if n.startswith(("mouth_", "lip_"))]
+_CORNERS = [SEMANTIC_INDEX["mouth_corner_R"], SEMANTIC_INDEX["mouth_corner_L"]]
+
+
 def driver_matrix(joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """(J, S) weights and (J, 2) axis mask: joint displacement = (W @ shape_delta) * mask."""
     w = np.zeros((len(joints), len(SEMANTIC_POINTS)))
@@ -160,145 +169,78 @@ def joint_displacements(
     if mirrored:
         shape, neutral = mirror_shape(shape), mirror_shape(neutral)
     w, mask = driver_matrix(joints)
-    d = (w @ (shape - neutral)) * mask
+    delta = shape - neutral
+    # the mouth sliding sideways as a whole (a turned head, a crooked smile) is no expression:
+    # the lips' x moves are taken from the mouth's own centre (the corners' mean), so a smile
+    # widens both corners alike instead of pulling the avatar's mouth to one side
+    delta[_MOUTH, 0] -= delta[_CORNERS, 0].mean()
+    d = (w @ delta) * mask
     d[:, 1] *= -1.0  # face frame y up -> canvas y down
     return d
 
 
-# --- the human side (fitted on photos, a committed file) ---------------------------------------
-@dataclass(frozen=True, eq=False)
-class HumanModel:
-    """What the labelled photos say about human faces, in face-frame units.
-
-    ``neutral``: the neutral shape (S, 2) (median of the neutral photos' face-frame shapes), the
-    stand-in for a calibration; ``joints``: the rig joints the statistics are for; per emotion,
-    ``mean[e]`` and ``square[e]`` (J, 2): the mean and the mean square of each joint's driver
-    displacement (canvas directions) over that emotion's photos; ``count[e]`` photos."""
-
-    neutral: np.ndarray
-    joints: tuple[str, ...]
-    mean: Mapping[str, np.ndarray]
-    square: Mapping[str, np.ndarray]
-    count: Mapping[str, int]
-    source: str = ""
-
-    def to_dict(self) -> dict:
-        return {
-            "schema": SCHEMA,
-            "source": self.source,
-            "neutral_shape": {
-                n: np.round(p, 5).tolist()
-                for n, p in zip(SEMANTIC_POINTS, self.neutral, strict=True)
-            },
-            "joints": list(self.joints),
-            "emotions": {
-                e: {
-                    "count": int(self.count[e]),
-                    "mean": np.round(self.mean[e], 6).tolist(),
-                    "square": np.round(self.square[e], 7).tolist(),
-                }
-                for e in self.mean
-            },
-        }
-
-    @classmethod
-    def from_dict(cls, data: dict, path=None) -> HumanModel:
-        if data.get("schema") != SCHEMA:
-            raise FileFormatError(path, "schema", f'"{SCHEMA}", found {data.get("schema")!r}')
-        try:
-            shape = data["neutral_shape"]
-            neutral = np.array([shape[n] for n in SEMANTIC_POINTS], np.float64)
-            joints = tuple(str(j) for j in data["joints"])
-            mean, square, count = {}, {}, {}
-            for e, entry in data["emotions"].items():
-                mean[e] = np.array(entry["mean"], np.float64).reshape(len(joints), 2)
-                square[e] = np.array(entry["square"], np.float64).reshape(len(joints), 2)
-                count[e] = int(entry["count"])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise FileFormatError(path, "emotions", f"the fitted statistics ({exc})") from None
-        if neutral.shape != (len(SEMANTIC_POINTS), 2) or not np.all(np.isfinite(neutral)):
-            raise FileFormatError(path, "neutral_shape", "one (x, y) per semantic point")
-        return cls(neutral, joints, mean, square, count, str(data.get("source", "")))
-
-    @classmethod
-    def from_displacements(cls, neutral, joints, displacements, labels, source="") -> HumanModel:
-        """Statistics of per-photo joint displacements (N, J, 2) with labels (N,)."""
-        d = np.asarray(displacements, np.float64)
-        labels = np.asarray(labels)
-        mean, square, count = {}, {}, {}
-        for e in sorted(set(labels.tolist())):
-            rows = d[labels == e]
-            mean[e], square[e], count[e] = rows.mean(axis=0), (rows**2).mean(axis=0), len(rows)
-        return cls(np.asarray(neutral, np.float64), tuple(joints), mean, square, count, source)
+# --- descriptors ----------------------------------------------------------------------------
+_SHAPE_COLUMNS = np.array(
+    [[DESCRIPTOR_INDEX[f"{n}.x"], DESCRIPTOR_INDEX[f"{n}.y"]] for n in SEMANTIC_POINTS]
+)
+_DESCRIPTOR_TAKES_IMAGE = "image" in inspect.signature(descriptor).parameters
 
 
-def load_human_model(path: str | Path | None = None) -> HumanModel:
-    """The committed human statistics (``analysis/performance.json``)."""
-    p = Path(path) if path is not None else PARAMS_PATH
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise FileFormatError(p, "", f"a readable {SCHEMA} file ({exc})") from None
-    return HumanModel.from_dict(data, p)
+def face_descriptor(points: np.ndarray, image: np.ndarray | None = None) -> np.ndarray:
+    """The fitted model's human descriptor (D,) of semantic points (S, 2) (image pixels, y
+    down), with the grey frame they come from when the model reads appearance too."""
+    if _DESCRIPTOR_TAKES_IMAGE and image is not None:
+        return descriptor(points, image=image)
+    return descriptor(points)
 
 
-# --- the avatar side: one character's mapping ----------------------------------------------------
+def descriptor_shape(d: np.ndarray) -> np.ndarray:
+    """The face-frame shape (S, 2) inside a human descriptor (D,)."""
+    return np.asarray(d, np.float64)[_SHAPE_COLUMNS]
+
+
+def neutral_descriptor(descriptors) -> np.ndarray:
+    """A calibrated neutral: the per-entry median of calm frames' descriptors (N, D)."""
+    d = np.asarray(descriptors, np.float64)
+    if d.ndim != 2 or len(d) == 0:
+        raise ValueError("a neutral needs at least one descriptor")
+    return np.median(d, axis=0)
+
+
+# --- the avatar side: presets as edit-point moves ----------------------------------------------
+def _partner(name: str) -> str:
+    """brow_R <-> brow_L, mouth_upper -> itself."""
+    parts = name.split("_")
+    return "_".join({"R": "L", "L": "R"}.get(p, p) for p in parts)
+
+
 def _region_d(presets: Mapping[str, Pose], region: str) -> float:
     return max([1.0] + [p.d_factor(region) for p in presets.values()])
-
-
-def preset_displacements(rig: Rig, pose: Pose) -> np.ndarray:
-    """Where ``pose`` moves each joint's driving edit point (J, 2), in canvas units of the
-    default deformation space (d factor 1), from the neutral canvas curve."""
-    out = np.zeros((len(rig.joints), 2))
-    for region, curve in pose.curves.items():
-        if curve.kind != "canvas":
-            continue
-        r = rig.region(region)
-        neutral = rig.region_neutral(region)
-        t = len(r.joints)
-        idx = joint_edit_point_indices(t)
-        b0, b1 = deformation_space(neutral, r.default_d * pose.d_factor(region))
-        model = canvas_to_model_xy(curve.points[idx], UNIT, b0, b1)
-        c0, c1 = deformation_space(neutral, r.default_d)
-        canvas = model_xy_to_canvas(model, UNIT, c0, c1)
-        out[rig.region_joints[region]] = canvas - neutral_points(rig, region)[idx]
-    return out
 
 
 class Performance:
     """One character's mapping from a face to a Pose (see the module docstring).
 
-    ``presets`` (name -> Pose) teach it how far the avatar moves; ``human`` is the fitted human
-    side (default: the committed file). ``gain_scale`` multiplies every fitted gain."""
+    ``presets`` (name -> Pose) are the basis poses the fitted model blends (its
+    ``basis_names``; a character lacking one cannot follow a face: ValueError); ``model`` the
+    fitted scoring (default: the committed one); ``lively`` the fraction of the child's own
+    landmark moves added; ``blend`` multiplies the fitted blend."""
 
     def __init__(
         self,
         rig: Rig,
         presets: Mapping[str, Pose],
-        human: HumanModel | None = None,
-        gain_scale: float = EXAGGERATION,
+        model: FittedModel | None = None,
+        lively: float = LIVELY,
+        blend: float = BLEND,
     ) -> None:
         self.rig = rig
-        self.human = human if human is not None else load_human_model()
+        self.model = model if model is not None else load_model()
+        self.lively = float(lively)
+        self.blend = float(blend)
         self.joints = tuple(j.name for j in rig.joints)
-        missing = [j for j in self.joints if j not in self.human.joints]
-        if missing:
-            raise ValueError(f"the fitted statistics lack joints {missing}")
-        order = [self.human.joints.index(j) for j in self.joints]
-        self._drivers = driver_matrix(self.joints)
-        moves = {
-            LABEL_PRESET[e]: preset_displacements(rig, presets[LABEL_PRESET[e]])
-            for e in self.human.mean
-            if LABEL_PRESET.get(e) in presets
-        }
-        self.gains = self._fit_gains(order, moves) * gain_scale
-        self.d = {r.name: _region_d(presets, r.name) for r in rig.regions}
-        spans = np.stack([np.zeros((len(self.joints), 2)), *moves.values()])
-        centre = 0.5 * (spans.max(axis=0) + spans.min(axis=0))
-        half = 0.5 * (spans.max(axis=0) - spans.min(axis=0)) * LIMIT_MARGIN
-        self.low, self.high = centre - half, centre + half
-        self._neutral = {r.name: neutral_points(rig, r.name) for r in rig.regions}
+        self.regions = tuple(r.name for r in rig.regions)
+        self.d = {r: _region_d(presets, r) for r in self.regions}
         self._spaces = {
             r.name: (
                 deformation_space(rig.region_neutral(r.name), r.default_d),
@@ -306,37 +248,134 @@ class Performance:
             )
             for r in rig.regions
         }
+        # every region's edit points, stacked: rows [start, stop) of region r
+        self._rows, start = {}, 0
+        for r in self.regions:
+            n = edit_point_count(len(rig.region_joints[r]))
+            self._rows[r] = slice(start, start + n)
+            start += n
+        self._neutral = np.vstack([self._wide(r, neutral_points(rig, r)) for r in self.regions])
+        self._joint_rows = self._joint_row_matrix()
+        self._drivers = driver_matrix(self.joints)
+        self._areas = self._area_bases(presets)
+        basis = np.concatenate([b for _a, _m, b in self._areas.values()])
+        # the limits are the same on both sides (the one-sided sneer reaches one side only: a
+        # limit it set on one side alone would clip a wide smile on the other, a lopsided face)
+        mirrored = np.array([self._mirror_moves(b) for b in basis])
+        spans = np.concatenate([np.zeros((1, *self._neutral.shape)), basis, mirrored])
+        centre = 0.5 * (spans.max(axis=0) + spans.min(axis=0))
+        half = 0.5 * (spans.max(axis=0) - spans.min(axis=0)) * LIMIT_MARGIN
+        self.low, self.high = centre - half, centre + half
+        self.gains = self._fit_gains(presets)
 
-    def _fit_gains(self, order, moves) -> np.ndarray:
-        """(J, 2) gains, one per region group and axis: the ratio of how far the avatar's presets
-        move that group (RMS over the emotions and the group's joints) to how far real faces of
-        the same emotions move it (RMS over the photos of those emotions, from each emotion's
-        mean square displacement). A typical real expression then moves the avatar about as far
-        as a preset does, and a landmark that mostly jitters between photos (the eye opening)
-        gets no larger gain than its real spread earns. (Tried and measured in docs/become.md:
-        a least-squares fit of the preset moves, whose gains labels that disagree in direction
-        with real faces cancel to near zero, and the RMS of the class means alone, which
-        amplifies the lids' jitter ×22.)"""
+    # --- construction ---------------------------------------------------------------------
+    def _wide(self, region: str, pts: np.ndarray, d: float = 1.0) -> np.ndarray:
+        """Edit points of ``region`` in a canvas of d factor ``d`` → the region's widest one."""
+        (c0, c1), (b0, b1) = self._spaces[region]
+        r = self.rig.region(region)
+        if d != 1.0:
+            c0, c1 = deformation_space(self.rig.region_neutral(region), r.default_d * d)
+        if self.d[region] == 1.0 and d == 1.0:
+            return np.asarray(pts, np.float64)
+        return model_xy_to_canvas(canvas_to_model_xy(pts, UNIT, c0, c1), UNIT, b0, b1)
+
+    def _preset_moves(self, pose: Pose) -> np.ndarray:
+        """A preset's edit-point moves (P, 2) from the neutral curves, in each region's widest
+        canvas (regions it leaves alone: 0)."""
+        out = np.zeros_like(self._neutral)
+        for region, curve in pose.curves.items():
+            if curve.kind != "canvas" or region not in self._rows:
+                raise ValueError(f"preset '{pose.name}': only canvas curves of this rig blend")
+            rows = self._rows[region]
+            pts = self._wide(region, curve.points, pose.d_factor(region))
+            out[rows] = pts - self._neutral[rows]
+        return out
+
+    def _mirror_moves(self, moves: np.ndarray) -> np.ndarray:
+        """The mirror image of edit-point moves: each region's moves go to its partner region,
+        in reverse order (edit points run left to right on the screen), x negated. A 2-joint
+        region's edit points are (joint, joint, past the second joint): its two joints swap and
+        the third point moves with the new second joint."""
+        out = np.zeros_like(moves)
+        for region, rows in self._rows.items():
+            other = self._rows[_partner(region)]
+            mine = moves[rows] * (-1.0, 1.0)
+            if len(self.rig.region_joints[region]) == 2:
+                out[other] = mine[[1, 0, 0]]
+            else:
+                out[other] = mine[::-1]
+        return out
+
+    def _area_bases(self, presets: Mapping[str, Pose]):
+        """Per fitted area: (its model, the (P, 1) mask of the edit points it moves, the basis
+        poses' moves (K, P, 2) in its basis order)."""
+        placement = self.model.placements["prior"]
+        names = [a.name for a in placement.areas]
+        moves: dict[str, np.ndarray] = {}
+        out = {}
+        for area in placement.areas:
+            if area.kind != "softmax":
+                raise ValueError(f"area '{area.name}' is not a blend of basis poses")
+            rows = []
+            for name in area.basis_names:
+                base = name[: -len(MIRROR_SUFFIX)] if name.endswith(MIRROR_SUFFIX) else name
+                if base not in presets:
+                    raise ValueError(f"no preset '{base}' to blend")
+                if base not in moves:
+                    moves[base] = self._preset_moves(presets[base])
+                rows.append(self._mirror_moves(moves[base]) if base != name else moves[base])
+            mask = np.zeros((len(self._neutral), 1))
+            for region, sl in self._rows.items():
+                group = region.split("_")[0]
+                mine = REGION_AREA.get(group, "mouth")
+                if len(names) == 1 or mine == area.name or mine not in names:
+                    mask[sl] = 1.0
+            out[area.name] = (area, mask, np.array(rows))
+        return out
+
+    def _joint_row_matrix(self) -> np.ndarray:
+        """(P, J): how each joint's move moves the edit points (the joint's own edit point; a
+        lone joint's short stroke moves whole; a 2-joint region's third point follows the
+        second joint)."""
+        m = np.zeros((len(self._neutral), len(self.joints)))
+        for region, sl in self._rows.items():
+            joints = self.rig.region_joints[region]
+            t = len(joints)
+            idx = joint_edit_point_indices(t)
+            for k, j in enumerate(joints):
+                if t == 1:
+                    m[sl.start : sl.stop, j] = 1.0
+                else:
+                    m[sl.start + idx[k], j] = 1.0
+            if t == 2:
+                m[sl.start + 2, joints[1]] = 1.0
+        return m
+
+    def _fit_gains(self, presets: Mapping[str, Pose]) -> np.ndarray:
+        """(J, 2) liveliness gains, one per region group and axis (the two sides of brows, lids
+        and cheeks share one): the RMS of how far the expressive presets move the group's joints
+        (their edit points, widest canvas) over the RMS of how far real faces move the
+        landmarks that drive them (the fitted spread of the descriptor deltas)."""
+        spread = np.asarray(self.model.placements["prior"].spread, np.float64)
+        sigma = spread[_SHAPE_COLUMNS]  # (S, 2) per landmark and axis, IOD
+        w, mask = self._drivers
+        human = np.sqrt((w**2) @ (sigma**2)) * mask  # (J, 2)
+        idx = np.argmax(self._joint_rows, axis=0)  # each joint's own edit point row
+        moves = [self._preset_moves(p)[idx] for n, p in presets.items() if n != "neutral"]
+        moves = np.array(moves) if moves else np.zeros((1, len(self.joints), 2))
         num: dict[tuple[str, int], float] = {}
         den: dict[tuple[str, int], float] = {}
-        for e in self.human.mean:
-            preset = LABEL_PRESET.get(e)
-            if preset not in moves or preset == "neutral":
-                continue
-            target, sq = moves[preset], self.human.square[e][order]
-            for j in range(len(self.joints)):
-                g = group_of(self.rig.region_of_joint(j))
-                for axis in (0, 1):
-                    key = (g, axis)
-                    num[key] = num.get(key, 0.0) + float(target[j, axis] ** 2)
-                    den[key] = den.get(key, 0.0) + float(sq[j, axis])
-        gains = np.zeros((len(self.joints), 2))
-        for j in range(len(self.joints)):
-            g = group_of(self.rig.region_of_joint(j))
+        groups = [group_of(self.rig.region_of_joint(j)) for j in range(len(self.joints))]
+        for j, g in enumerate(groups):
             for axis in (0, 1):
-                d = den.get((g, axis), 0.0)
-                gains[j, axis] = np.sqrt(num.get((g, axis), 0.0) / d) if d > 1e-12 else 0.0
-        return gains * self._drivers[1]
+                num[(g, axis)] = num.get((g, axis), 0.0) + float(np.mean(moves[:, j, axis] ** 2))
+                den[(g, axis)] = den.get((g, axis), 0.0) + float(human[j, axis] ** 2)
+        gains = np.zeros((len(self.joints), 2))
+        for j, g in enumerate(groups):
+            for axis in (0, 1):
+                d = den[(g, axis)]
+                gains[j, axis] = np.sqrt(num[(g, axis)] / d) if d > 1e-12 else 0.0
+        return gains * mask
 
     def gain_table(self) -> dict[str, tuple[float, float]]:
         """Group -> (x gain, y gain) in canvas units per inter-ocular distance (for the docs)."""
@@ -347,52 +386,74 @@ class Performance:
             out[g] = (max(prev[0], float(self.gains[j, 0])), max(prev[1], float(self.gains[j, 1])))
         return out
 
-    # --- face -> pose -------------------------------------------------------------------------
-    def displacements(self, shape, neutral=None, mirrored: bool = False) -> np.ndarray:
-        """The avatar's joint moves (J, 2) in default canvas units for a face-frame ``shape``."""
-        neutral = self.human.neutral if neutral is None else neutral
-        human = joint_displacements(shape, neutral, self.joints, mirrored)
-        return np.clip(human * self.gains, self.low, self.high)
+    # --- face -> pose ---------------------------------------------------------------------
+    def _delta(self, d, neutral, weight):
+        """(the placement, descriptor delta) exactly as ``FittedModel.place_descriptor``."""
+        m = self.model
+        d = np.asarray(d, np.float64)
+        if neutral is None:
+            return m.placements["prior"], d - m.neutral, m.neutral
+        w = m.calibration_weight if weight is None else float(weight)
+        own = w * np.asarray(neutral, np.float64) + (1.0 - w) * m.neutral
+        return m.placements["calibrated"], d - own, own
 
-    def pose_from_displacements(self, moves: np.ndarray, name: str = "") -> Pose:
-        """Canvas curves: each region's neutral canvas curve plus its joints' moves."""
+    def weights(self, d, neutral=None, weight: float | None = None, mirrored: bool = False):
+        """Per area, the centred basis weights p(face) − p(neutral) (K,) of descriptor ``d``
+        relative to ``neutral`` (a descriptor; None: the fitted human neutral)."""
+        placement, delta, _own = self._delta(d, neutral, weight)
+        if mirrored:
+            delta = mirror_descriptor(delta)
+        z = delta / placement.spread
+        zero = np.zeros_like(z)
+        out = {}
+        for area in placement.areas:
+            out[area.name] = area.probabilities(z) - area.probabilities(zero)
+        return out
+
+    def moves(self, d, neutral=None, weight: float | None = None, mirrored: bool = False):
+        """The edit-point moves (P, 2) (widest canvases) for descriptor ``d``."""
+        total = np.zeros_like(self._neutral)
+        for name, dp in self.weights(d, neutral, weight, mirrored).items():
+            _area, mask, basis = self._areas[name]
+            total += self.blend * mask * np.tensordot(dp, basis, axes=1)
+        if self.lively:
+            _p, _delta, own = self._delta(d, neutral, weight)
+            human = joint_displacements(
+                descriptor_shape(d), descriptor_shape(own), self.joints, mirrored
+            )
+            total += self._joint_rows @ (self.lively * self.gains * human)
+        return np.clip(total, self.low, self.high)
+
+    def pose_from_moves(self, moves: np.ndarray, name: str = "") -> Pose:
+        """Canvas curves: each region's neutral canvas curve plus its edit points' moves."""
+        pts = self._neutral + np.asarray(moves, np.float64)
         curves, d = {}, {}
-        for region in self.rig.regions:
-            rows = self.rig.region_joints[region.name]
-            t = len(rows)
-            pts = self._neutral[region.name].copy()
-            idx = joint_edit_point_indices(t)
-            mv = np.asarray(moves)[rows]
-            if t == 1:  # the short stroke around a lone joint moves with it
-                pts += mv[0]
-            else:
-                pts[idx] += mv
-                if t == 2:  # the third edit point continues the line past the second joint
-                    pts[2] += mv[1]
-            assert len(pts) == edit_point_count(t)
-            (c0, c1), (b0, b1) = self._spaces[region.name]
-            if self.d[region.name] != 1.0:  # the same joints, in the region's widest canvas
-                pts = model_xy_to_canvas(canvas_to_model_xy(pts, UNIT, c0, c1), UNIT, b0, b1)
-                d[region.name] = self.d[region.name]
-            curves[region.name] = RegionCurve("canvas", t, np.clip(pts, 0.0, 1.0))
+        for region, rows in self._rows.items():
+            t = len(self.rig.region_joints[region])
+            curves[region] = RegionCurve("canvas", t, np.clip(pts[rows], 0.0, 1.0))
+            if self.d[region] != 1.0:
+                d[region] = self.d[region]
         return Pose(curves, d, name)
 
-    def pose(self, shape, neutral=None, mirrored: bool = False, name: str = "") -> Pose:
-        """The Pose for a face-frame ``shape`` (S, 2) relative to ``neutral`` (default: the
-        fitted human neutral shape)."""
-        return self.pose_from_displacements(self.displacements(shape, neutral, mirrored), name)
+    def pose(self, d, neutral=None, weight: float | None = None, mirrored: bool = False,
+             name: str = "") -> Pose:  # fmt: skip
+        """The Pose for a face's human descriptor ``d`` (D,) relative to ``neutral`` (the
+        person's calm descriptor, None: the fitted human neutral), ``weight`` as in
+        ``FittedModel.place_descriptor``."""
+        return self.pose_from_moves(self.moves(d, neutral, weight, mirrored), name)
 
-    def pose_from_points(self, points, neutral=None, mirrored: bool = False) -> Pose:
+    def pose_from_points(self, points, neutral=None, weight: float | None = None,
+                         mirrored: bool = False, image=None) -> Pose:  # fmt: skip
         """The Pose for semantic points (S, 2) in image pixels (y down)."""
-        return self.pose(face_shape(points), neutral, mirrored)
+        return self.pose(face_descriptor(points, image), neutral, weight, mirrored)
 
     def neutral_pose(self) -> Pose:
-        return self.pose_from_displacements(np.zeros((len(self.joints), 2)))
+        return self.pose_from_moves(np.zeros_like(self._neutral))
 
-
-def neutral_shape(shapes) -> np.ndarray:
-    """A calibrated neutral shape: the per-coordinate median of face-frame shapes (N, S, 2)."""
-    s = np.asarray(shapes, np.float64)
-    if s.ndim != 3 or len(s) == 0:
-        raise ValueError("a neutral shape needs at least one face-frame shape")
-    return np.median(s, axis=0)
+    def basis_pose(self, name: str) -> Pose:
+        """A basis pose as this mapping writes it (the preset in the widest canvases)."""
+        for _area, _mask, basis in self._areas.values():
+            names = list(_area.basis_names)
+            if name in names:
+                return self.pose_from_moves(basis[names.index(name)], name)
+        raise KeyError(name)

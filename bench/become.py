@@ -1,38 +1,66 @@
 """Become the character (docs/become.md): what the poses mean. Its speed in the real scene is
 measured by bench/game_become.py (``game.become_*``, in the game group).
 
-Meaning (needs ../shared/data/faces; ``become.validity`` = "skipped: ..." without it): the
-person-disjoint 5-fold check of analysis.performance_fit on every shipped character:
-``become.top1_prior`` / ``become.top1_calibrated`` (share of photos whose pose's nearest preset
-is the label), ``become.balanced_*`` (the mean of the per-class figures; chance 1/6) and
-``become.top1_<tag>.<class>``. ``python -m bench.become --sheet docs/become_contact_sheet.png``
-draws the contact sheet."""
+Meaning (needs the labelled photos, ``../shared/data/faces`` or ``BUILDAFACE_FACES_DIR``;
+``become.validity`` = "skipped: ..." without them): the person-disjoint 5-fold check of
+analysis.performance_fit on every shipped character, on the folds, photos and per-fold fits of
+the scoring's validity check, in one run:
+
+- ``become.top1_prior`` / ``become.top1_calibrated``: the share of photos whose pose's nearest
+  preset (by the fitted meter) is the label, the mean over the characters
+  (``become.top1_<tag>.<character>`` each); ``become.balanced_*`` the mean of the per-class
+  figures (chance 1/6); ``become.top1_<tag>.<class>``; ``become.confusion_<tag>`` (label ->
+  answer counts, the characters pooled, a JSON string);
+- ``become.match_top1_<tag>`` (and ``.<class>``, ``match_confusion_<tag>``): ``match``'s answer
+  (the fitted placement's nearest preset) on the same photos and folds, the goal;
+  ``become.match_top1_fit_prior``: ``analysis.fit.validity``'s own top-1, run alongside (equal
+  to ``match_top1_prior`` while this check fits the folds as analysis.fit does);
+- ``become.weights_picked``: the (LIVELY, BLEND) picked per fold on the other folds,
+  ``become.weights_all_folds`` the committed ones, ``become.grid_top1`` every candidate's top-1.
+
+``python -m bench.become --sheet docs/become_contact_sheet.png`` draws the contact sheet."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-FACES = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "faces"
+
+def faces_dir() -> Path:
+    from bench.validity import faces_dir as validity_faces
+
+    return validity_faces()
+
+
+def _photos():
+    from analysis.fit import load_photos
+    from bench import quick
+
+    photos = load_photos(faces_dir())
+    return photos[::8] if quick() else photos
 
 
 def validity() -> dict:
-    if not (FACES / "labels.csv").exists():
-        return {"become.validity": f"skipped: no labelled photos at {FACES}"}
+    if not (faces_dir() / "labels.csv").exists():
+        return {"become.validity": f"skipped: no labelled photos at {faces_dir()}"}
     import numpy as np
 
-    from analysis.performance_fit import _load_content, check, load_photos, summary
+    from analysis.performance import BLEND, LIVELY
+    from analysis.performance_fit import check, load_content, summary
     from bench import quick
 
-    photos = load_photos(FACES, limit=240 if quick() else None)
-    chars, presets = _load_content()
-    if quick():  # a smoke run: one character, a few photos
+    photos = _photos()
+    chars, poses = load_content()
+    grid = None
+    if quick():  # a smoke run: one character, the committed weights, an eighth of the photos
         chars = dict(list(chars.items())[:1])
-    checks = check(photos, chars, presets)
-    out = summary(checks)
-    for calibrated, tag in ((False, "prior"), (True, "calibrated")):
-        sel = [c for c in checks if c.calibrated == calibrated and c.total]
-        out[f"become.balanced_{tag}"] = round(float(np.mean([c.balanced for c in sel])), 4)
-    out["become.faces_found"] = round(float(photos.found.mean()), 4)
+        grid = ((LIVELY, BLEND),)
+    result = check(photos, chars, poses, **({"grid": grid} if grid else {}))
+    out = summary(result, list(chars))
+    out["become.faces_found"] = round(float(np.mean([p.points is not None for p in photos])), 4)
+    if not quick():
+        from analysis.fit import validity as fit_validity
+
+        out["become.match_top1_fit_prior"] = round(fit_validity(photos).top1, 4)
     return out
 
 
@@ -44,33 +72,32 @@ def contact_sheet(path, per_class: int = 4, character: str = "boy", tile: int = 
     import numpy as np
     from PIL import Image, ImageDraw, ImageFont
 
-    from analysis.performance import LABEL_PRESET
-    from analysis.performance_fit import CLASSES, _load_content, check, load_photos
+    from analysis.fit import EMOTION_PRESET, SIX
+    from analysis.performance_fit import check, load_content
     from engine.render import Renderer, create_offscreen_context
     from engine.solve import solve
 
-    photos = load_photos(FACES)
-    chars, presets = _load_content()
+    photos = _photos()
+    chars, poses = load_content()
     ch = chars[character]
+    by_class = {c: [] for c in SIX}
+    people: dict[str, set] = {c: set() for c in SIX}
+    for i, p in enumerate(photos):
+        c = EMOTION_PRESET.get(p.emotion)
+        if c in by_class and p.points is not None and p.person not in people[c]:
+            if len(by_class[c]) < per_class:
+                by_class[c].append(i)
+                people[c].add(p.person)
+    wanted = {i for rows in by_class.values() for i in rows}
     chosen: dict[int, tuple] = {}
-    wanted = set()
-    for label in CLASSES:
-        people = set()
-        for i in np.flatnonzero((photos.labels == label) & photos.found):
-            if photos.persons[i] in people:
-                continue
-            people.add(photos.persons[i])
-            wanted.add(int(i))
-            if len(people) == per_class:
-                break
 
     def keep(_cid, i, pose, answer):
         if i in wanted:
             chosen[i] = (pose, answer)
 
-    check(photos, {character: ch}, presets, keep=keep)
+    check(photos, {character: ch}, poses, keep=keep)
     renderer = Renderer(create_offscreen_context(), ch, size=(tile, tile))
-    cols, rows = 2 * per_class, len(CLASSES)
+    cols, rows = 2 * per_class, len(SIX)
     left, top, cap = 130, 10, 24
     img = Image.new("RGB", (left + cols * tile, top + rows * (tile + cap)), (250, 249, 245))
     draw = ImageDraw.Draw(img)
@@ -78,14 +105,13 @@ def contact_sheet(path, per_class: int = 4, character: str = "boy", tile: int = 
         font = ImageFont.load_default(size=18)
     except TypeError:  # pillow < 10.1
         font = ImageFont.load_default()
-    for r, label in enumerate(CLASSES):
+    for r, label in enumerate(SIX):
         y = top + r * (tile + cap)
         draw.text((left - 10, y + tile / 2), label, fill=(60, 50, 70), font=font, anchor="rm")
-        rows_i = [i for i in sorted(chosen) if photos.labels[i] == label][:per_class]
-        for c, i in enumerate(rows_i):
+        for c, i in enumerate(by_class[label]):
             pose, answer = chosen[i]
             x = left + 2 * c * tile
-            photo = cv2.imread(str(FACES / "images" / str(photos.files[i])))
+            photo = cv2.imread(str(faces_dir() / "images" / photos[i].file))
             photo = cv2.resize(photo, (tile - 6, tile - 6), interpolation=cv2.INTER_AREA)
             img.paste(Image.fromarray(photo[..., ::-1]), (x + 3, y + 3))
             face = renderer.thumbnail(solve(ch.rig, pose), (2 * tile, 2 * tile))
@@ -100,7 +126,7 @@ def contact_sheet(path, per_class: int = 4, character: str = "boy", tile: int = 
             cell = Image.new("RGBA", head.size, (214, 231, 238, 255))
             cell.alpha_composite(head)
             img.paste(cell.convert("RGB").resize((tile, tile), Image.LANCZOS), (x + tile, y))
-            ok = LABEL_PRESET[label] == answer
+            ok = label == answer
             colour = (40, 140, 70) if ok else (190, 70, 60)
             draw.text((x + tile, y + tile + cap / 2), f"{answer} {'(right)' if ok else ''}".strip(),
                       fill=colour, font=font, anchor="mm")  # fmt: skip

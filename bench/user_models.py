@@ -79,7 +79,7 @@ def install(key: str, folder: Path, sidecar: dict | None = None) -> Path:
 def measure_photos(classifier, limit: int | None = None):
     """(labels, persons, placed features (N, F), label probabilities (N, K)) of the labelled
     photos whose face dlib finds (small crops upscaled to ~320 px and padded, as
-    analysis.performance_fit does); features placed by the fitted scoring (analysis.fitted)
+    the old Become check did); features placed by the fitted scoring (analysis.fitted)
     from the prior neutral, as `buildaface match` does."""
     import csv
 
@@ -137,8 +137,8 @@ def validity(classifier, character: str = "boy", limit: int | None = None, folds
     import content
     from analysis.avatar import AvatarFeatures
     from analysis.blend import blend
+    from analysis.fit import person_folds
     from analysis.fitted import load_model
-    from analysis.performance_fit import person_folds
     from analysis.scoring import Score
 
     labels, persons, rel, probs = measure_photos(classifier, limit)

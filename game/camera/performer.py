@@ -1,10 +1,12 @@
 """What "Become the character" does with each analysed camera frame, outside the scene.
 
-:class:`Performer` turns the newest FrameResult into the avatar's pose: the face's semantic
-points → the face-frame shape → One Euro smoothing → :class:`analysis.performance.Performance`
-(landmarks → canvas curves) → ``engine.solve``. It keeps the child's calibrated neutral shape
-(the fitted human neutral until a calibration gives one), and when the face is lost it eases
-the pose back to neutral in pose space (the same blend the timeline uses).
+:class:`Performer` turns the newest FrameResult into the avatar's pose: the frame's human
+descriptor (``FrameResult.descriptor``, One Euro smoothed by the analysis pipeline, as in
+Mirror) → :class:`analysis.performance.Performance` (the fitted placement's blend of preset
+poses, canvas curves) → ``engine.solve``. Its neutral is the fitted model's: the human neutral
+until the calm-face step gives the child's own (``calibrate``: the step's median descriptor,
+counted fully as a webcam calibration of this session is, as in analysis.pipeline). When the
+face is lost it eases the pose back to neutral in pose space (the same blend the timeline uses).
 
 :class:`Recorder` keeps one pose per frame for up to ``MAX_S`` seconds and reduces the take to
 a few editable keys (``engine.keyreduce``)."""
@@ -16,8 +18,7 @@ import math
 
 import numpy as np
 
-from analysis.filters import OneEuroFilter
-from analysis.performance import Performance, face_shape, neutral_shape
+from analysis.performance import Performance, face_descriptor
 from engine.keyreduce import performance_timeline
 from engine.solve import solve
 from engine.timeline import Timeline, blend
@@ -26,8 +27,7 @@ log = logging.getLogger(__name__)
 
 EASE_S = 0.25  # time constant of the ease back to neutral when the face is lost
 REGAIN_S = 0.12  # time constant of the ease towards the face when it comes back
-MIN_CUTOFF, BETA = 1.2, 3.0  # One Euro on the face-frame shape (inter-ocular units)
-MIN_CALIBRATION = 5  # shapes a calibrated neutral needs (fewer: the fitted prior stays)
+CALIBRATION_WEIGHT = 1.0  # a webcam calibration is this session's own calm face (pipeline)
 
 
 class Performer:
@@ -38,65 +38,56 @@ class Performer:
         self.performance = performance
         self.rig = performance.rig
         self.mirrored = mirrored
-        self.neutral = performance.human.neutral.copy()
+        self.neutral: np.ndarray | None = None  # the child's calm descriptor (None: fitted)
         self.neutral_source = "prior"
         self.rest = performance.neutral_pose()
         self.pose = self.rest
         self.target = self.rest
         self.face_seen = False  # a face drives the avatar now
         self.frames = 0  # face frames used
-        self._filter = OneEuroFilter(MIN_CUTOFF, BETA)
-        self._calibration: list[np.ndarray] = []
         self._regain = 0.0
         self._joints = None
         self._joints_of = None
 
     # --- calibration --------------------------------------------------------------------
-    def add_calm(self, result) -> None:
-        """A frame of the calm face (gate ok) for the neutral shape."""
-        shape = self._shape(result)
-        if shape is not None:
-            self._calibration.append(shape)
-
-    def clear_calm(self) -> None:
-        """Forget the calm frames so far (the child moved, or the face was refused)."""
-        self._calibration = []
-
-    def finish_calibration(self) -> bool:
-        """The median calm shape becomes the neutral (True), or the prior stays (False)."""
-        shapes, self._calibration = self._calibration, []
-        if len(shapes) < MIN_CALIBRATION:
+    def calibrate(self, neutral) -> bool:
+        """The calm-face step's result (an ``analysis.features.Neutral``, or None when it was
+        skipped): its descriptor becomes the neutral (True), or the fitted one stays (False)."""
+        d = getattr(neutral, "descriptor", None)
+        if d is None or getattr(neutral, "source", "prior") == "prior":
+            self.neutral, self.neutral_source = None, "prior"
             return False
-        self.neutral = neutral_shape(shapes)
-        self.neutral_source = "calibrated"
+        self.neutral, self.neutral_source = np.asarray(d, np.float64), "calibrated"
         return True
 
     # --- frames ------------------------------------------------------------------------------
     @staticmethod
-    def _shape(result):
+    def _descriptor(result):
         if result is None or result.gate.value != "ok" or result.points is None:
             return None
+        d = getattr(result, "descriptor", None)
+        if d is not None:
+            return np.asarray(d, np.float64)
         try:
-            return face_shape(result.points)
+            return face_descriptor(result.points)
         except ValueError:  # a degenerate shape (both eyes on one point)
             return None
 
     def observe(self, result) -> None:
         """A new analysed frame: a face (gate ok) drives the pose; anything else lets it go."""
-        shape = self._shape(result)
-        if shape is None:
+        d = self._descriptor(result)
+        if d is None or not np.all(np.isfinite(d)):
             if self.face_seen:
                 log.debug("face lost: easing back to neutral")
             self.face_seen = False
-            self._filter.reset()
             self.target = self.rest
             return
         if not self.face_seen:
             self._regain = 3 * REGAIN_S
         self.face_seen = True
         self.frames += 1
-        smooth = self._filter(shape, float(result.t))
-        self.target = self.performance.pose(smooth, self.neutral, self.mirrored)
+        weight = CALIBRATION_WEIGHT if self.neutral is not None else None
+        self.target = self.performance.pose(d, self.neutral, weight, self.mirrored)
         if self._regain <= 0:
             self.pose = self.target
 

@@ -251,14 +251,9 @@ class BecomeScene(UIScene):
 
     def _on_result(self, result, seq: int) -> None:
         if not self.calibration.done:
-            done = self.calibration.observe(result)
-            if self.calibration.state == "hold" or done:  # a still, calm frame: kept
-                self.performer.add_calm(result)
-            elif self.calibration.progress == 0.0:  # the ring emptied or was refused
-                self.performer.clear_calm()
-            if done:
-                used = self.performer.finish_calibration()
-                log.info("become: neutral shape %s", "calibrated" if used else "prior")
+            if self.calibration.observe(result):  # an accepted calm face: the child's neutral
+                used = self.performer.calibrate(self.calibration.neutral)
+                log.info("become: neutral %s", "calibrated" if used else "fitted")
             return
         self.performer.observe(result)
         self.pose_seq, self.pose_t = seq, result.t
@@ -266,12 +261,12 @@ class BecomeScene(UIScene):
     # --- actions --------------------------------------------------------------------------
     def skip_calibration(self) -> None:
         self.calibration.skip()  # the fitted human neutral stays
+        self.performer.calibrate(None)
         self._sync()
 
     def redo_calibration(self) -> None:
         """A grown-up's button: make the calm face again (the avatar rests meanwhile)."""
         self.calibration.redo()
-        self.performer.clear_calm()
         self.performer.lose()
         self._sync()
 

@@ -1,23 +1,20 @@
-"""The performance mapping (analysis.performance): face landmarks → canvas curves → SKC."""
-
-import json
+"""The performance mapping (analysis.performance): a face → the fitted blend of preset poses →
+canvas curves → SKC. Synthetic faces (no photos needed); the committed fitted model."""
 
 import numpy as np
 import pytest
 
 import content
+from analysis.fitted import load_model
 from analysis.layouts import SEMANTIC_INDEX
 from analysis.performance import (
-    SCHEMA,
-    HumanModel,
     Performance,
-    face_shape,
+    descriptor_shape,
+    face_descriptor,
     joint_displacements,
-    load_human_model,
     mirror_shape,
-    neutral_shape,
+    neutral_descriptor,
 )
-from engine.files import FileFormatError
 from engine.solve import solve
 
 from .conftest import synthetic_face, to_image
@@ -35,9 +32,14 @@ def perf(request, presets):
     return Performance(content.load_character(request.param).rig, presets)
 
 
-def shape_of(**kw):
-    """A synthetic face seen by a camera (pixels, y down) → its face-frame shape."""
-    return face_shape(to_image(synthetic_face(**kw), scale=110, angle_deg=8))
+def desc_of(**kw):
+    """A synthetic face seen by a camera (pixels, y down, rolled 8°) → its human descriptor."""
+    return face_descriptor(to_image(synthetic_face(**kw), scale=110, angle_deg=8))
+
+
+NEUTRAL = desc_of()
+SMILE = desc_of(smile_R=0.12, smile_L=0.12)
+SURPRISE = desc_of(brow_R=0.12, brow_L=0.12, mouth_open=0.4, eyes=0.04)
 
 
 def moved(perf, joints, name):
@@ -45,116 +47,204 @@ def moved(perf, joints, name):
     return joints[rig.joint_index[name]] - rig.neutral[rig.joint_index[name]]
 
 
-def test_the_face_frame_removes_position_scale_and_roll():
-    a = face_shape(to_image(synthetic_face(smile_R=0.1), scale=80, angle_deg=-12, offset=(100, 90)))
-    b = face_shape(to_image(synthetic_face(smile_R=0.1), scale=150, angle_deg=15))
-    assert np.allclose(a, b, atol=1e-9)
+def joints_of(perf, d, **kw):
+    return solve(perf.rig, perf.pose(d, NEUTRAL, 1.0, **kw))
 
 
-def test_the_neutral_shape_gives_the_neutral_joints(perf):
-    neutral = shape_of()
-    joints = solve(perf.rig, perf.pose(neutral, neutral))
-    assert np.abs(joints - perf.rig.neutral).max() < 1e-9
+def mirror_joints(rig, joints):
+    """The joints of the mirror image: R <-> L swapped, model x negated."""
+    out = np.empty_like(joints)
+    for j in rig.joints:
+        parts = j.name.split("_")
+        other = "_".join({"R": "L", "L": "R"}.get(p, p) for p in parts)
+        out[rig.joint_index[other]] = joints[rig.joint_index[j.name]] * (-1.0, 1.0, 1.0)
+    return out
+
+
+def test_the_basis_poses_are_the_presets_exactly(perf, presets):
+    for name in ("joy", "sadness", "anger", "fear", "disgust", "surprise"):
+        a, b = solve(perf.rig, presets[name]), solve(perf.rig, perf.basis_pose(name))
+        assert np.abs(a - b).max() < 1e-9, name
+
+
+def test_the_mirrored_sneer_is_the_sneer_seen_in_a_mirror(perf):
+    sneer = solve(perf.rig, perf.basis_pose("disgust"))
+    other = solve(perf.rig, perf.basis_pose("disgust~mirror"))
+    assert np.abs(other - mirror_joints(perf.rig, sneer)).max() < 0.005 * perf.rig.size
+    assert np.abs(other - sneer).max() > 0.03 * perf.rig.size  # one-sided: it does differ
+
+
+def test_the_weights_are_the_fitted_placement(perf):
+    """Σ_k (p_k(face) − p_k(neutral)) × basis features is what FittedModel.place_descriptor
+    gives: the pose blends the poses the fitted placement says the face shows."""
+    model = load_model()
+    from analysis.features import FEATURE_INDEX
+
+    for d, neutral, weight in (
+        (SMILE, None, None),
+        (SURPRISE, NEUTRAL, 1.0),
+        (SMILE, NEUTRAL, None),
+    ):
+        placed = model.place_descriptor(d, neutral, weight)
+        kind = "prior" if neutral is None else "calibrated"
+        for area in model.placements[kind].areas:
+            dp = perf.weights(d, neutral, weight)[area.name]
+            assert abs(dp.sum()) < 1e-9  # centred: a face at its neutral moves nothing
+            cols = [FEATURE_INDEX[f] for f in area.features]
+            assert np.allclose(dp @ area.basis, placed[cols], atol=1e-9)
+
+
+def test_the_neutral_gives_the_neutral_joints(perf):
+    assert np.abs(joints_of(perf, NEUTRAL) - perf.rig.neutral).max() < 1e-9
     assert np.abs(solve(perf.rig, perf.neutral_pose()) - perf.rig.neutral).max() < 1e-9
+    fitted = load_model().neutral  # the fitted human neutral, no calibration
+    assert np.abs(solve(perf.rig, perf.pose(fitted)) - perf.rig.neutral).max() < 1e-9
 
 
 def test_a_pose_is_canvas_curves_for_every_region(perf):
-    pose = perf.pose(shape_of(smile_R=0.1, smile_L=0.1), shape_of())
+    pose = perf.pose(SMILE, NEUTRAL, 1.0)
     assert set(pose.curves) == {r.name for r in perf.rig.regions}
     for curve in pose.curves.values():
         assert curve.kind == "canvas"
         assert curve.points.min() >= 0.0 and curve.points.max() <= 1.0
 
 
-def test_a_smile_lifts_both_mouth_corners(perf):
-    joints = solve(perf.rig, perf.pose(shape_of(smile_R=0.12, smile_L=0.12), shape_of()))
-    for name in ("mouth_corner_R", "mouth_corner_L"):
-        assert moved(perf, joints, name)[1] > 0.02 * perf.rig.size
-    assert abs(moved(perf, joints, "brow_R_mid")[1]) < 1e-9
+def test_a_smile_is_mostly_joy_and_lifts_both_corners_alike(perf):
+    w = perf.weights(SMILE, NEUTRAL, 1.0)
+    area = next(iter(w))
+    names = list(perf.model.placements["calibrated"].areas[0].basis_names)
+    assert names[int(np.argmax(w[area]))] == "joy"
+    joints = joints_of(perf, SMILE)
+    r, lft = moved(perf, joints, "mouth_corner_R"), moved(perf, joints, "mouth_corner_L")
+    assert r[1] > 0.02 * perf.rig.size and lft[1] > 0.02 * perf.rig.size
+    assert abs(r[1] - lft[1]) < 0.002 * perf.rig.size  # not lopsided
+    assert abs(r[0] + lft[0]) < 0.002 * perf.rig.size  # both corners out alike
+
+
+def test_a_mouth_off_the_eye_midline_still_smiles_evenly(perf, presets):
+    """A crooked smile or a turned head puts the mouth beside the eyes' midline: the avatar's
+    mouth must not be pulled to one side (the lopsided smile of docs/become.md)."""
+    face = synthetic_face(smile_R=0.12, smile_L=0.12)
+    for n in ("mouth_corner_R", "mouth_corner_L", "lip_top", "lip_bottom", "lip_inner_top",
+              "lip_inner_bottom"):  # fmt: skip
+        face[SEMANTIC_INDEX[n], 0] += 0.06
+    lively = Performance(perf.rig, presets, lively=1.0)
+    joints = solve(perf.rig, lively.pose(face_descriptor(to_image(face)), NEUTRAL, 1.0))
+    r, lft = moved(perf, joints, "mouth_corner_R"), moved(perf, joints, "mouth_corner_L")
+    assert abs(r[0] + lft[0]) < 0.004 * perf.rig.size
+    assert abs(r[1] - lft[1]) < 0.004 * perf.rig.size
 
 
 def test_surprise_opens_the_mouth_and_raises_the_brows(perf):
-    joints = solve(
-        perf.rig, perf.pose(shape_of(brow_R=0.1, brow_L=0.1, mouth_open=0.4), shape_of())
-    )
+    joints = joints_of(perf, SURPRISE)
     assert moved(perf, joints, "lip_lower_mid")[1] < -0.02 * perf.rig.size
-    assert moved(perf, joints, "chin")[1] < -0.01 * perf.rig.size  # blu's chin moves least
+    assert moved(perf, joints, "chin")[1] < -0.01 * perf.rig.size
     for name in ("brow_R_mid", "brow_L_mid"):
         assert moved(perf, joints, name)[1] > 0.005 * perf.rig.size
 
 
-def test_a_mirror_pairs_sides_as_a_mirror_does(perf):
+def test_a_mirror_pairs_sides_as_a_mirror_does(presets):
     """The subject raises their LEFT brow. Face to face (a photo) the avatar's left brow
-    rises; in a mirror the brow on the same side of the screen, the avatar's RIGHT."""
-    neutral, face = shape_of(), shape_of(brow_L=0.12)
-    plain = solve(perf.rig, perf.pose(face, neutral, mirrored=False))
-    mirror = solve(perf.rig, perf.pose(face, neutral, mirrored=True))
-    assert moved(perf, plain, "brow_L_mid")[1] > 0.005 * perf.rig.size
+    rises more; in a mirror the brow on the same side of the screen, the avatar's RIGHT."""
+    perf = Performance(content.load_character("boy").rig, presets, lively=1.0, blend=0.0)
+    face = desc_of(brow_L=0.12)
+    plain = solve(perf.rig, perf.pose(face, NEUTRAL, 1.0, mirrored=False))
+    mirror = solve(perf.rig, perf.pose(face, NEUTRAL, 1.0, mirrored=True))
+    size = perf.rig.size
+    assert moved(perf, plain, "brow_L_mid")[1] > 0.005 * size
     assert abs(moved(perf, plain, "brow_R_mid")[1]) < 1e-9
-    assert moved(perf, mirror, "brow_R_mid")[1] > 0.005 * perf.rig.size
+    assert moved(perf, mirror, "brow_R_mid")[1] > 0.005 * size
     assert abs(moved(perf, mirror, "brow_L_mid")[1]) < 1e-9
+    # the fitted blend pairs sides the same way: the mirrored pose is the plain one mirrored
+    full = Performance(perf.rig, presets)
+    a = solve(full.rig, full.pose(face, NEUTRAL, 1.0, mirrored=True))
+    b = solve(full.rig, full.pose(face, NEUTRAL, 1.0, mirrored=False))
+    assert np.abs(a - mirror_joints(full.rig, b)).max() < 0.01 * size
+
+
+def test_a_wide_smile_is_clipped_alike_on_both_sides(perf, presets):
+    """The one-sided sneer reaches further on one side: the limits must not follow it there
+    (a wide smile clipped on one side only is lopsided)."""
+    lively = Performance(perf.rig, presets, lively=3.0)
+    wide = desc_of(smile_R=0.4, smile_L=0.4)
+    moves = lively.moves(wide, NEUTRAL, 1.0)
+    assert np.any(moves <= lively.low + 1e-12)  # the limits do bind
+    joints = solve(perf.rig, lively.pose(wide, NEUTRAL, 1.0))
+    for part in ("mouth_corner", "lip_upper", "lip_lower", "cheek"):
+        r = moved(perf, joints, part + "_R" + ("_outer" if part == "cheek" else ""))
+        lft = moved(perf, joints, part + "_L" + ("_outer" if part == "cheek" else ""))
+        assert abs(r[1] - lft[1]) < 0.003 * perf.rig.size, part
+        assert abs(r[0] + lft[0]) < 0.003 * perf.rig.size, part
+
+
+def test_wild_faces_are_clipped_to_the_presets_reach(perf):
+    wild = desc_of(mouth_open=5.0, brow_R=3.0, smile_L=2.0)
+    moves = perf.moves(wild, NEUTRAL, 1.0)
+    assert np.all(moves <= perf.high + 1e-12) and np.all(moves >= perf.low - 1e-12)
+    assert np.all(np.isfinite(solve(perf.rig, perf.pose(wild, NEUTRAL, 1.0))))
+
+
+def test_a_character_without_the_presets_cannot_follow_a_face(presets):
+    rig = content.load_character("boy").rig
+    with pytest.raises(ValueError, match="joy"):
+        Performance(rig, {k: v for k, v in presets.items() if k != "joy"})
+
+
+def test_joint_displacements_known_answer():
+    neutral = descriptor_shape(NEUTRAL)
+    face = neutral.copy()
+    face[SEMANTIC_INDEX["eye_top_R"], 1] += 0.05  # the right eye opens by 0.05
+    face[SEMANTIC_INDEX["chin"]] += (0.3, -0.2)  # the chin drops (and slides: x is not used)
+    for n in ("mouth_corner_R", "mouth_corner_L", "lip_top"):  # the mouth slides: not used
+        face[SEMANTIC_INDEX[n], 0] += 0.1
+    face[SEMANTIC_INDEX["mouth_corner_L"], 0] += 0.04  # the left corner widens
+    names = ("lid_R_mid", "lid_R_outer", "chin", "brow_R_mid", "mouth_corner_L", "lip_upper_mid")
+    d = joint_displacements(face, neutral, names)
+    # canvas directions: y down, so "up" is negative; x from the corners' mean (0.12)
+    expected = [[0, -0.05], [0, -0.02], [0, 0.2], [0, 0], [0.02, 0], [-0.02, 0]]
+    assert np.allclose(d, expected, atol=1e-12)
 
 
 def test_mirror_shape_swaps_sides_and_flips_x():
-    s = shape_of(smile_R=0.2)
+    s = descriptor_shape(desc_of(smile_R=0.2))
     m = mirror_shape(s)
     right, left = SEMANTIC_INDEX["mouth_corner_R"], SEMANTIC_INDEX["mouth_corner_L"]
     assert np.allclose(m[left], s[right] * [-1, 1])
     assert np.allclose(mirror_shape(m), s)
 
 
-def test_displacements_are_clipped_to_the_presets_reach(perf):
-    wild = shape_of(mouth_open=5.0, brow_R=3.0)
-    moves = perf.displacements(wild, shape_of())
-    assert np.all(moves <= perf.high + 1e-12) and np.all(moves >= perf.low - 1e-12)
-    assert np.all(np.isfinite(solve(perf.rig, perf.pose(wild, shape_of()))))
+def test_the_descriptor_shape_is_the_face_frame():
+    from analysis.features import face_frame
+
+    pts = to_image(synthetic_face(smile_R=0.1), scale=90, angle_deg=-10)
+    assert np.allclose(descriptor_shape(face_descriptor(pts)), face_frame(pts), atol=1e-12)
 
 
-def test_joint_displacements_known_answer():
-    neutral = shape_of()
-    face = neutral.copy()
-    face[SEMANTIC_INDEX["eye_top_R"], 1] += 0.05  # the right eye opens by 0.05
-    face[SEMANTIC_INDEX["chin"]] += (0.3, -0.2)  # the chin drops (and slides: x is not used)
-    names = ("lid_R_mid", "lid_R_outer", "chin", "brow_R_mid")
-    d = joint_displacements(face, neutral, names)
-    # canvas directions: y down, so "up" is negative
-    assert np.allclose(d, [[0, -0.05], [0, -0.02], [0, 0.2], [0, 0]], atol=1e-12)
-
-
-def test_the_committed_statistics_load_and_fit_sensible_gains(presets):
-    human = load_human_model()
-    assert human.count["happiness"] > 100 and human.count["neutral"] > 100
-    joy = human.mean["happiness"][human.joints.index("mouth_corner_R")]
-    assert joy[1] < -0.05  # real smiles lift the corners (canvas y down)
-    perf = Performance(content.load_character("boy").rig, presets, human)
-    table = perf.gain_table()
-    assert all(g[1] > 0 for g in table.values())
-    assert table["lid"][0] == 0.0  # lids follow the eye's opening only
-
-
-def test_a_broken_statistics_file_is_a_clear_error(tmp_path):
-    p = tmp_path / "p.json"
-    p.write_text("{not json", encoding="utf-8")
-    with pytest.raises(FileFormatError):
-        load_human_model(p)
-    p.write_text(json.dumps({"schema": SCHEMA, "joints": ["chin"]}), encoding="utf-8")
-    with pytest.raises(FileFormatError, match="emotions"):
-        load_human_model(p)
-    p.write_text(json.dumps({"schema": "other"}), encoding="utf-8")
-    with pytest.raises(FileFormatError, match="schema"):
-        load_human_model(p)
-
-
-def test_statistics_round_trip(tmp_path):
-    human = load_human_model()
-    again = HumanModel.from_dict(json.loads(json.dumps(human.to_dict())))
-    assert again.joints == human.joints
-    assert np.allclose(again.neutral, human.neutral, atol=1e-5)
-    assert np.allclose(again.mean["surprise"], human.mean["surprise"], atol=1e-6)
-
-
-def test_neutral_shape_is_the_median():
-    a, b, c = shape_of(), shape_of(smile_R=0.1), shape_of(smile_R=0.3)
-    assert np.allclose(neutral_shape([a, b, c]), b)
+def test_neutral_descriptor_is_the_median():
+    a, b, c = desc_of(), desc_of(smile_R=0.1), desc_of(smile_R=0.3)
+    assert np.allclose(neutral_descriptor([a, b, c]), b)
     with pytest.raises(ValueError):
-        neutral_shape([])
+        neutral_descriptor([])
+
+
+def test_the_weights_rule_prefers_liveliness_within_the_tolerance():
+    from analysis.performance_fit import pick
+
+    table = {(0.0, 1.3): 0.652, (0.1, 1.3): 0.649, (0.2, 1.3): 0.640, (0.1, 1.0): 0.6495}
+    assert pick(table, 0.005) == (0.1, 1.0)  # the livelier, then the better of the near ones
+    assert pick(table, 0.0) == (0.0, 1.3)  # no tolerance: the best alone
+    assert pick(table, 0.02) == (0.2, 1.3)
+
+
+def test_check_figures_known_answer():
+    from analysis.performance_fit import Check
+
+    c = Check("boy", False)
+    for label, answer in [("joy", "joy"), ("joy", "neutral"), ("neutral", "neutral")]:
+        c.add(label, answer, 0)
+    assert c.total == 3 and c.top1 == pytest.approx(2 / 3)
+    assert c.per_class() == {"joy": 0.5, "neutral": 1.0} and c.balanced == pytest.approx(0.75)
+    assert c.confusion(("joy", "neutral")) == {
+        "joy": {"joy": 1, "neutral": 1},
+        "neutral": {"joy": 0, "neutral": 1},
+    }
