@@ -14,8 +14,27 @@ from engine.canvas import (
     normalize_in_box,
 )
 from engine.curve import edit_point_count, joint_edit_points
+from engine.mouth import keep_lips_apart, mouth_rows, shape_mouth, shared_corner_rise
 from engine.pose import Pose, RegionCurve
 from engine.rig import Rig, check_layout
+
+
+def _shared_corners(rig: Rig, pose: Pose, joints: np.ndarray):
+    """A lower lip drawn on a face whose upper lip has no curve: the shared mouth corners follow
+    its bend (engine.mouth.shared_corner_rise), within the upper lip's deformation space.
+    Returns the corner rows (for the Z stage), or None."""
+    rows = mouth_rows(rig)
+    if rows is None or "mouth_lower" not in pose.curves or "mouth_upper" in pose.curves:
+        return None
+    up, lo = rows
+    ub0, ub1 = region_space(rig, "mouth_upper", pose)
+    lb0, lb1 = region_space(rig, "mouth_lower", pose)
+    rise = shared_corner_rise(rig, joints[lo], ub1[1] - ub0[1], lb1[1] - lb0[1])
+    corners = up[[0, -1]]
+    targets = rig.neutral[corners].copy()
+    targets[:, 1] = np.clip(targets[:, 1] + rise, ub0[1], ub1[1])
+    joints[corners] = targets
+    return corners
 
 
 def region_d(rig: Rig, pose: Pose | None, region: str) -> float:
@@ -57,18 +76,21 @@ def solve(rig: Rig, pose: Pose) -> np.ndarray:
     Raises LayoutMismatch when the pose does not fit the rig's layout."""
     check_pose(rig, pose)
     joints = rig.neutral.copy()
-    z_rows, z_points = [], []
+    z_rows = []
     for region, curve in pose.curves.items():
         rows = rig.region_joints[region]
         targets, z_stage = _targets(rig, region, curve, pose)
         joints[rows] = targets
         if z_stage:
             z_rows.append(rows)
-            z_points.append(targets)
+    corners = _shared_corners(rig, pose, joints)
+    if corners is not None:
+        z_rows.append(corners)
+    shape_mouth(rig, joints)
     if z_rows:
         rows = np.concatenate(z_rows)
         joints[rows] = surface.tangent_project(
-            rig.surface, np.concatenate(z_points), rig.normals[rows], rig.ray_offset
+            rig.surface, joints[rows], rig.normals[rows], rig.ray_offset
         )
     for region, curve in pose.curves.items():
         if np.any(curve.displacement):  # eqs. 3.7–3.8: the same offset on every joint
@@ -76,52 +98,6 @@ def solve(rig: Rig, pose: Pose) -> np.ndarray:
             joints[rig.region_joints[region]] += curve.displacement * (b1 - b0)
     keep_lips_apart(rig, joints)
     return joints
-
-
-def keep_lips_apart(rig: Rig, joints: np.ndarray) -> np.ndarray:
-    """Keep the lips from crossing, in place: no upper-lip joint ends up lower, relative to
-    its neutral place, than the lower-lip joint under it (the closed lips are the limit).
-
-    The standard mouth: ``mouth_upper`` = corner, t upper joints, corner and ``mouth_lower`` =
-    the t lower joints, pairwise under them; the corners are shared by both lips' skin. The
-    lip edges are skinned from these joints' offsets, so an upper joint that drops further
-    than its lower partner (or a lower one that rises further) drags the upper lip's edge
-    below the lower lip's and the mouth tears. Each crossing pair meets halfway: the mouth as
-    a whole still goes where the strokes took it (a frown drawn on both lips moves both)."""
-    up = rig.region_joints.get("mouth_upper")
-    lo = rig.region_joints.get("mouth_lower")
-    if up is None or lo is None or len(up) != len(lo) + 2:
-        return joints
-    inner = up[1:-1]
-    rise_up = joints[inner, 1] - rig.neutral[inner, 1]
-    rise_lo = joints[lo, 1] - rig.neutral[lo, 1]
-    over = np.maximum(rise_lo - rise_up, 0.0)  # > 0: the lower lip's edge above the upper's
-    joints[inner, 1] += over / 2
-    joints[lo, 1] -= over / 2
-    if rig.lip_seam is not None:
-        _seam_apart(rig, joints, np.concatenate([up, lo]))
-    return joints
-
-
-def _seam_apart(rig: Rig, joints: np.ndarray, mouth: np.ndarray, sweeps: int = 30) -> None:
-    """The exact condition on the skinned lip edges (the rig knows them): every upper-edge
-    vertex stays at or above its lower partner. Each violated pair is projected onto its
-    half-space by moving only the mouth joints' heights (Kaczmarz sweeps; the pairs are few)."""
-    seam = rig.lip_seam
-    d_all = seam.difference
-    d = d_all[:, mouth]
-    norm2 = (d * d).sum(axis=1)
-    rise = joints[:, 1] - rig.neutral[:, 1]
-    for _ in range(sweeps):
-        g = seam.gap + d_all @ rise
-        bad = np.nonzero((g < -1e-5) & (norm2 > 1e-12))[0]
-        if not len(bad):
-            break
-        for k in bad[np.argsort(g[bad])]:
-            gk = seam.gap[k] + d_all[k] @ rise
-            if gk < 0:
-                rise[mouth] -= gk * d[k] / norm2[k]
-    joints[mouth, 1] = rig.neutral[mouth, 1] + rise[mouth]
 
 
 def curve_model_points(rig: Rig, region: str, curve: RegionCurve, pose: Pose | None = None):

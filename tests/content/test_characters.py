@@ -94,8 +94,9 @@ def test_lower_lip_stroke_opens_the_mouth_without_lifting_the_upper_lip(characte
         gap0 = np.linalg.norm(s0["lip_inner_top"] - s0["lip_inner_bottom"])
         gap1 = np.linalg.norm(s1["lip_inner_top"] - s1["lip_inner_bottom"])
         assert gap1 > gap0 + 0.08, (cid, gap0, gap1)
-        assert abs(s1["lip_inner_top"][1] - s0["lip_inner_top"][1]) < 1e-6, cid
-        assert abs(s1["lip_top"][1] - s0["lip_top"][1]) < 1e-6, cid
+        # the upper lip's middle stays (the shared corners follow the U's bend, engine/mouth.py)
+        assert abs(s1["lip_inner_top"][1] - s0["lip_inner_top"][1]) < 1e-3, cid
+        assert abs(s1["lip_top"][1] - s0["lip_top"][1]) < 1e-3, cid
         # the opening shows the mouth interior: a front ray through the gap hits it
         pv = c.posed_vertices(j)
         mesh = trimesh.Trimesh(pv, c.mesh.faces, process=False)
@@ -161,7 +162,10 @@ def test_whole_canvas_strokes_stay_unbroken(characters, region):
             reach = c.rig.region(region).default_d + 0.03
             assert s["lip_inner_top"][1] >= s["lip_inner_bottom"][1] - reach, (cid, region, ys)
             moved = np.abs(j - c.rig.neutral).max()
-            assert moved > 0.05, (cid, region, ys)  # strong, not timid
+            # strong, not timid; a lower lip drawn along the top of its canvas only presses
+            # the lips together (engine/mouth.py PRESS: it lifts the upper lip a little)
+            pressing = region == "mouth_lower" and ys == (0.0, 0.0, 0.0)
+            assert moved > (0.02 if pressing else 0.05), (cid, region, ys, moved)
 
 
 _VISIBLE = {}
@@ -324,3 +328,60 @@ def test_lips_never_cross_under_random_strokes(characters):
             pv = c.posed_vertices(j)
             gap = pv[pairs[:, 0], 1] - pv[pairs[:, 1], 1]
             assert gap.min() > -1e-4, (cid, trial, gap.min())
+
+
+def _child_stroke(rng):
+    """A child's stroke across a lip canvas: left to right or back, starting in the canvas'
+    first third (or up to a quarter canvas before it) and ending in its last, wobbling between
+    2-4 random heights anywhere a finger reaches (the game clamps samples to a quarter canvas
+    past each edge)."""
+    n = int(rng.integers(4, 16))
+    x = np.linspace(rng.uniform(-0.25, 0.35), rng.uniform(0.65, 1.25), n) + rng.normal(0, 0.02, n)
+    k = int(rng.integers(2, 5))
+    y = np.interp(np.linspace(0, 1, n), np.linspace(0, 1, k), rng.uniform(-0.25, 1.25, k))
+    pts = np.clip(np.column_stack([x, y + rng.normal(0, 0.03, n)]), -0.25, 1.25)
+    return pts[::-1] if rng.random() < 0.5 else pts
+
+
+def _lip_orientation(c, vertices):
+    """Signed front-view areas of the lip triangles that face the camera at neutral."""
+    lips = c.parts[c.mesh.faces[:, 0]] == PARTS.index("lips")
+    f = c.mesh.faces[lips & (c.mesh.face_normals[:, 2] > 0.2)]
+    t = np.asarray(vertices)[f][:, :, :2]
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    return e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+
+
+def test_no_lip_triangle_turns_over_under_random_child_strokes(characters):
+    """Seeded random strokes a child can draw across the lip canvases (lopsided, past the
+    edges, one lip, both, with the jaw) on every shipped character: lower-lip strokes (alone or
+    with the jaw) and upper-lip strokes turn no front-facing lip triangle over. Before
+    engine/mouth.py's widths (lower joints between the corners, the mouth's sideways travel,
+    the chin under the lip, the lower lip's press and slope) every lower-lip stroke turned
+    20-60 lip triangles over near a corner. Known limit: when both lips are drawn lopsided in
+    opposite directions a few strokes in a hundred still turn a few triangles (on Blu up to
+    12) at a corner; measured here so it cannot grow unnoticed."""
+    combos = (
+        ("mouth_upper",),
+        ("mouth_lower",),
+        ("mouth_upper", "mouth_lower"),
+        ("mouth_lower", "jaw"),
+        ("mouth_upper", "mouth_lower", "jaw"),
+    )
+    for cid, c in characters.items():
+        rng = np.random.default_rng(1414)
+        a0 = _lip_orientation(c, c.mesh.vertices)
+        facing = np.abs(a0) > 1e-7
+        assert facing.sum() > 100, cid
+        both_turned = []
+        for trial in range(60 * len(combos)):
+            regions = combos[trial % len(combos)]
+            pose = sketch_pose(c.rig, {r: _child_stroke(rng) for r in regions})
+            a1 = _lip_orientation(c, c.posed_vertices(solve(c.rig, pose)))
+            turned = int((facing & (np.sign(a1) != np.sign(a0))).sum())
+            if len(regions) > 1 and regions[0] == "mouth_upper":
+                both_turned.append(turned)
+            else:
+                assert turned == 0, (cid, regions, trial, turned)
+        both = np.array(both_turned)
+        assert (both > 0).mean() <= 0.05 and both.max() <= 15, (cid, both[both > 0])

@@ -405,22 +405,31 @@ def test_novice_big_u_across_both_lips_is_a_smile(leo):
     assert _opening(s1) >= -1e-6  # and the lips never cross
 
 
-def test_novice_careful_lower_lip_u_opens_the_mouth(leo):
-    """A careful U drawn inside the lower lip's canvas (not touching its edges) opens the
-    mouth (the lower lip goes down), about in proportion to how deep it is
-    drawn: known limit, d is symmetric (eq. 3.3), so a U to 80 % of the canvas opens ~60 % of
-    one to the very bottom (docs/game.md)."""
+def test_novice_careful_lower_lip_u_is_a_clear_smile(leo):
+    """A careful U drawn inside the lower lip's canvas only (not touching its edges), as a
+    novice does, is a clear open smile: the shared mouth corners follow the U's bend (they go
+    up about as far as with a smile drawn on the upper lip; before engine/mouth.py they stayed
+    and the mouth only half-opened), the lower lip goes down, the mouth opens in proportion to
+    how deep the U is drawn (d is symmetric, eq. 3.3) and the lips never cross."""
     app, scene = leo
     s0 = _semantic(scene)
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    upper_smile = _corner_lift(_semantic(scene)) - _corner_lift(s0)  # 0.066 on Leo
+    tap_button(app, scene, "reset")
     lo = _canvas(scene, "mouth_lower")
     drag(app, _u(lo, 0.25, 0.8, x0=0.12, x1=0.88))
+    assert set(scene.editor.pose.curves) == {"mouth_lower"}
     s1 = _semantic(scene)
     careful = _opening(s1)
-    assert s1["lip_inner_bottom"][1] < s0["lip_inner_bottom"][1] - 0.04
+    lift = _corner_lift(s1) - _corner_lift(s0)  # 0.051 on Leo (0.018 before)
+    assert lift > 0.04 and lift > 0.6 * upper_smile, (lift, upper_smile)
+    for side in "RL":  # the corners themselves go up
+        assert s1[f"mouth_corner_{side}"][1] > s0[f"mouth_corner_{side}"][1] + 0.01, side
+    assert s1["lip_inner_bottom"][1] < s0["lip_inner_bottom"][1] - 0.03
     tap_button(app, scene, "reset")
     drag(app, _u(lo, 0.1, 1.0, x0=0.02, x1=0.98))
-    full = _opening(_semantic(scene))
-    assert careful > 0.045 and careful > 0.5 * full, (careful, full)
+    full = _opening(_semantic(scene))  # 0.089 on Leo
+    assert careful > 0.04 and careful > 0.5 * full, (careful, full)  # 0.053
 
 
 def test_novice_frown_and_raised_brows(leo):
