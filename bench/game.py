@@ -216,6 +216,9 @@ def run() -> dict[str, float | str]:
         "game.startup_s": startup_s(count(3, 1)),
     }
     figures.update(compare_gl(count(2, 1)))
+    from bench.game_become import speed as become_speed  # Become's real scene (docs/become.md)
+
+    figures.update(become_speed())
     return figures
 
 

@@ -534,6 +534,13 @@ class App:
                 runner.end("interrupted" if self.interrupted else "abandoned")
             except Exception as exc:  # closing must never fail on the database
                 log.warning("therapist session not ended cleanly: %s", exc)
+        for scene in reversed(self.scenes):  # a camera mode's analysis thread stops with us
+            close = getattr(scene, "close", None)
+            if close is not None:
+                try:
+                    close()
+                except Exception as exc:  # closing must never fail
+                    log.warning("scene %s not closed cleanly: %s", scene.name, exc)
         self.event_log.record("session_end", frames=self.frames, game_time=round(self.time, 2))
         self.event_log.close()
         self._views.clear()

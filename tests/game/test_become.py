@@ -215,3 +215,21 @@ def test_the_tile_opens_become_unless_a_session_leaves_it_out(bapp):
     assert not session_allows(bapp, "become")
     Runner.config.modes = ("become",)
     assert session_allows(bapp, "become")
+
+
+def test_closing_the_app_stops_the_analysis_thread(make_app):
+    """A camera mode's analysis thread must not outlive its App: the next App's analyzer
+    shares the one face tracker, and two threads on it crashed the second one's analysis."""
+    from analysis.frames import ArraySource
+    from game.app import CharacterProvider
+    from game.scenes.become import BecomeScene
+
+    app = make_app(provider=CharacterProvider())
+    app.state["character"] = "boy"
+    frames = [np.full((480, 640, 3), 120, np.uint8)] * 4
+    scene = app.push(BecomeScene(app, source=ArraySource(frames, loop=True)))
+    thread = scene.worker._thread
+    assert thread is not None and thread.is_alive()
+    app.close()
+    assert not thread.is_alive()
+    assert scene._closed
