@@ -96,7 +96,7 @@ def billboard_curve(rig: Rig, region: str, points, board: Billboard, pose: Pose)
 
 
 def mesh_stroke(
-    rig: Rig, camera: Camera, pixels, pose: Pose, joints=None
+    rig: Rig, camera: Camera, pixels, pose: Pose, joints=None, whole_stroke: bool = False
 ) -> tuple[str, RegionCurve] | None:
     """A stroke drawn over the 3D view (pixel samples (n, 2)) → (region, curve).
 
@@ -104,7 +104,10 @@ def mesh_stroke(
     is that of the joint nearest to s0 (eq. 3.2, current joint positions). When all samples
     hit, j_i = ep_i (a ``mesh`` curve). When the stroke leaves the face, a billboard canvas is
     made through the last surface hit, facing the camera, and the whole stroke is drawn on it.
-    Returns None when no sample touches the face."""
+    Returns None when no sample touches the face. With ``whole_stroke`` the region is the one
+    whose joints lie nearest to the stroke's surface hits on average (each hit to its nearest
+    joint of the region), not only to s0: a child's line across the mouth that starts just past
+    a corner (nearest to a cheek joint) is a mouth stroke (the game uses this)."""
     px = np.asarray(pixels, np.float64)
     if len(px) < 2:
         raise ValueError(f"a stroke needs at least 2 samples, got {len(px)}")
@@ -116,6 +119,14 @@ def mesh_stroke(
     s0 = hits[np.argmax(hit)]
     nearest = int(np.argmin(np.linalg.norm(current - s0, axis=1)))  # eq. 3.2
     region = rig.region_of_joint(nearest)
+    if whole_stroke:
+        on = hits[hit]
+        dist = np.linalg.norm(on[:, None, :] - current[None, :, :], axis=2)  # (hits, J)
+        cost = {
+            r.name: float(dist[:, rig.region_joints[r.name]].min(axis=1).mean())
+            for r in rig.regions
+        }
+        region = min(cost, key=cost.get)
     t = len(rig.region(region).joints)
     if hit.all():
         b0, b1 = region_space(rig, region, pose)

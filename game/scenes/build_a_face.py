@@ -896,6 +896,7 @@ class BuildAFaceScene(UIScene):
                 np.asarray(px, np.float64),
                 self.editor.pose,
                 self.editor.joints,
+                whole_stroke=True,
             )
         except ValueError as exc:
             log.debug("face stroke ignored: %s", exc)

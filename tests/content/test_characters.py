@@ -385,3 +385,29 @@ def test_no_lip_triangle_turns_over_under_random_child_strokes(characters):
                 assert turned == 0, (cid, regions, trial, turned)
         both = np.array(both_turned)
         assert (both > 0).mean() <= 0.05 and both.max() <= 15, (cid, both[both > 0])
+
+
+def test_a_face_line_across_the_mouth_from_past_a_corner_is_a_mouth_stroke(characters):
+    """docs/screenshots/09: a line drawn on the face across the mouth, starting just past the
+    corner, was taken as a cheek stroke (eq. 3.2: the joint nearest the first hit) and pulled
+    the cheek onto the lips (a garbled mouth). The game picks the region nearest the whole
+    stroke: the upper lip, whose joints then lie along the line."""
+    from engine.camera import front
+    from engine.pose import Pose
+    from engine.sketch import mesh_stroke
+
+    c = characters["boy"]
+    cam = front(c.mesh.bounds, 512, 512)
+    s = c.semantic_points()
+    ends = cam.project(np.array([s["mouth_corner_R"], s["mouth_corner_L"]]))[:, :2]
+    width = ends[1, 0] - ends[0, 0]
+    y = ends[:, 1].mean()
+    px = [(ends[0, 0] - 0.6 * width + k * 1.6 * width / 19, y) for k in range(20)]
+    region, _ = mesh_stroke(c.rig, cam, px, Pose())
+    assert region.startswith("cheek")  # eq. 3.2 as the thesis has it
+    region, curve = mesh_stroke(c.rig, cam, px, Pose(), whole_stroke=True)
+    assert region == "mouth_upper" and curve.kind == "mesh"
+    j = solve(c.rig, Pose().with_curve(region, curve))
+    rows = c.rig.region_joints["mouth_upper"]
+    rise = np.abs(j[rows, 1] - c.rig.neutral[rows, 1])  # along the line: the middle stays,
+    assert rise[1:-1].max() < 0.03 and rise.max() < 0.1, rise  # a corner follows the surface
