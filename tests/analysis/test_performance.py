@@ -248,3 +248,37 @@ def test_check_figures_known_answer():
         "joy": {"joy": 1, "neutral": 1},
         "neutral": {"joy": 0, "neutral": 1},
     }
+
+
+def test_a_model_with_one_softmax_per_area_moves_each_region_by_its_area(presets):
+    """The brows follow the brows' model, the lids the eyes', the rest the mouth's: with the
+    three areas all copies of the one committed model the pose is the same; with the brows'
+    weights zeroed (p uniform, so no move) only the brows stay calm."""
+    import copy
+
+    from analysis.fitted import FittedModel
+    from analysis.scoring import AREAS
+
+    base = load_model()
+    params = copy.deepcopy(dict(base.params))
+    face = params["placements"]["prior"]["areas"][0]
+    feats = list(face["features"])
+    areas = []
+    for name in ("brows", "eyes", "mouth"):
+        a = copy.deepcopy(face)
+        a["name"] = name
+        a["features"] = list(AREAS[name])
+        a["basis"] = [[row[feats.index(f)] for f in AREAS[name]] for row in face["basis"]]
+        areas.append(a)
+    params["placements"] = {
+        k: {**params["placements"][k], "areas": areas} for k in ("prior", "calibrated")
+    }
+    rig = content.load_character("boy").rig
+    one = Performance(rig, presets, base)
+    three = Performance(rig, presets, FittedModel(params))
+    assert np.allclose(one.moves(SURPRISE, NEUTRAL, 1.0), three.moves(SURPRISE, NEUTRAL, 1.0))
+    areas[0]["weights"] = np.zeros_like(np.asarray(areas[0]["weights"])).tolist()
+    calm_brows = Performance(rig, presets, FittedModel(params), lively=0.0)
+    joints = solve(rig, calm_brows.pose(SURPRISE, NEUTRAL, 1.0))
+    assert np.abs(moved(calm_brows, joints, "brow_R_mid")).max() < 1e-9
+    assert moved(calm_brows, joints, "lip_lower_mid")[1] < -0.02 * rig.size
