@@ -12,6 +12,8 @@ import numpy as np
 
 from engine.rig import Rig
 
+MOUTH_REGIONS = ("mouth_upper", "mouth_lower", "jaw")
+
 # A lower-lip stroke on a face whose upper lip has no curve bends the mouth at the shared
 # corners: each corner rises by CORNER_GAIN × (how much higher that end of the lower lip is
 # than its middle), in the upper lip's canvas units, so a U drawn on the lower lip alone is a
@@ -75,17 +77,27 @@ def keep_lips_apart(rig: Rig, joints: np.ndarray) -> np.ndarray:
     if rows is None:
         return joints
     up, lo = rows
+    _heights(rig, joints, up, lo)
+    if rig.lip_seam is not None:
+        _seam_apart(rig, joints, np.concatenate([up, lo]))
+    return joints
+
+
+def _heights(rig: Rig, joints: np.ndarray, up: np.ndarray, lo: np.ndarray) -> None:
+    """The chin under the lower lip, the lower lip's slope, no upper joint under its lower one."""
     _chin_below_lip(rig, joints, lo)
     _lower_lip_slope(rig, joints, np.concatenate([[up[0]], lo, [up[-1]]]))
+    _uncross(rig, joints, up, lo)
+
+
+def _uncross(rig: Rig, joints: np.ndarray, up: np.ndarray, lo: np.ndarray) -> None:
+    """No upper-lip joint lower (from neutral) than the lower one under it: they meet halfway."""
     inner = up[1:-1]
     rise_up = joints[inner, 1] - rig.neutral[inner, 1]
     rise_lo = joints[lo, 1] - rig.neutral[lo, 1]
     over = np.maximum(rise_lo - rise_up, 0.0)  # > 0: the lower lip's edge above the upper's
     joints[inner, 1] += over / 2
     joints[lo, 1] -= over / 2
-    if rig.lip_seam is not None:
-        _seam_apart(rig, joints, np.concatenate([up, lo]))
-    return joints
 
 
 def _lower_lip_slope(rig: Rig, joints: np.ndarray, chain: np.ndarray, sweeps: int = 4) -> None:
@@ -117,16 +129,19 @@ def _lower_lip_slope(rig: Rig, joints: np.ndarray, chain: np.ndarray, sweeps: in
 
 
 def shape_mouth(rig: Rig, joints: np.ndarray) -> np.ndarray:
-    """The mouth's widths and the lower lip's press, in place, on the stage-1 targets (before the Z stage, so a joint
-    pulled back into the mouth lands on the surface where it ends up): the lower lip's joints
-    stay between the (posed) corners and in their order; a lower-lip stroke drawn across its
-    whole canvas (wider than the mouth: the canvas is the lip's box grown by d) would
-    otherwise pull its outer joints past the corners and turn the lip's triangles over there.
-    See ``_between_corners``."""
+    """The mouth's rules on the stage-1 targets, in place: before the Z stage, so each joint
+    lands on the surface where the rules leave it (an upper lip drawn far down and then held
+    above the lower lip was projected where it was drawn, behind the teeth, and the teeth
+    showed through it). Widths (``_between_corners``: the lower lip's joints stay between the
+    posed corners and in order; a lower-lip stroke drawn across its whole canvas, wider than
+    the mouth, pulled its outer joints past the corners and turned the lip over there), the
+    lower lip's press, and crossing joints meeting halfway (``keep_lips_apart`` runs all the
+    heights again after the Z stage, with the lip edges)."""
     rows = mouth_rows(rig)
     if rows is not None:
         _between_corners(rig, joints, *rows)
         _lower_lip_presses(rig, joints, *rows)
+        _uncross(rig, joints, *rows)
     return joints
 
 

@@ -14,7 +14,13 @@ from engine.canvas import (
     normalize_in_box,
 )
 from engine.curve import edit_point_count, joint_edit_points
-from engine.mouth import keep_lips_apart, mouth_rows, shape_mouth, shared_corner_rise
+from engine.mouth import (
+    MOUTH_REGIONS,
+    keep_lips_apart,
+    mouth_rows,
+    shape_mouth,
+    shared_corner_rise,
+)
 from engine.pose import Pose, RegionCurve
 from engine.rig import Rig, check_layout
 
@@ -86,9 +92,13 @@ def solve(rig: Rig, pose: Pose) -> np.ndarray:
     corners = _shared_corners(rig, pose, joints)
     if corners is not None:
         z_rows.append(corners)
-    shape_mouth(rig, joints)
+    if mouth_rows(rig) is not None and any(r in pose.curves for r in MOUTH_REGIONS):
+        shape_mouth(rig, joints)
+        for region in MOUTH_REGIONS:  # joints the rules moved land on the surface too
+            if region in rig.region_joints and region not in pose.curves:
+                z_rows.append(rig.region_joints[region])
     if z_rows:
-        rows = np.concatenate(z_rows)
+        rows = np.unique(np.concatenate(z_rows))
         joints[rows] = surface.tangent_project(
             rig.surface, joints[rows], rig.normals[rows], rig.ray_offset
         )
