@@ -282,3 +282,27 @@ def test_a_model_with_one_softmax_per_area_moves_each_region_by_its_area(presets
     joints = solve(rig, calm_brows.pose(SURPRISE, NEUTRAL, 1.0))
     assert np.abs(moved(calm_brows, joints, "brow_R_mid")).max() < 1e-9
     assert moved(calm_brows, joints, "lip_lower_mid")[1] < -0.02 * rig.size
+
+
+def test_the_check_fits_the_folds_as_the_validity_check_does():
+    """On real labelled photos (a sixth of them): the `match` answers of
+    analysis.performance_fit's per-fold models give exactly analysis.fit.validity's top-1 (the
+    same folds, the same fits), and the poses' answers are figures of the same photos."""
+    from pathlib import Path
+
+    faces = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "faces"
+    if not (faces / "labels.csv").exists():
+        pytest.skip(f"the labelled photos are not at {faces} (needed for this test)")
+    from analysis.fit import load_photos, validity
+    from analysis.performance import BLEND, LIVELY
+    from analysis.performance_fit import check
+
+    photos = load_photos(faces)[::6]
+    chars = {"boy": content.load_character("boy")}
+    poses = {n: content.load_preset(n) for n in content.PRESETS}
+    result = check(photos, chars, poses, grid=((LIVELY, BLEND),))
+    match, pose, v = result.get("match"), result.get("boy"), validity(photos)
+    assert match.total == pose.total == v.examples
+    assert match.top1 == pytest.approx(v.top1, abs=1e-12)
+    assert pose.top1 > 0.4  # chance is 1/6
+    assert result.picked == [(LIVELY, BLEND)] * 5
