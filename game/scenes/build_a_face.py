@@ -1,10 +1,11 @@
 """Build-a-Face, free draw (thesis §4.5, Fig. 4.12): the avatar on the left, the sketch panel
 on the right, tools between them, the timeline strip at the bottom.
 
-Pointer roles (one per pointer id, so fingers never disturb each other):
-``stroke`` (drawing on a canvas; one at a time), ``edit`` (dragging an edit point), ``erase``
-(rubbing canvases with the eraser), ``orbit`` (right button, two fingers, or one finger on the
-avatar outside draw-on-face mode), ``face`` (a stroke drawn on the 3D avatar)."""
+The scene lays out and wires the widgets; each thing it wires lives in its own module: the
+face being edited (face_editor.py: pose, history, effort log), the pointers on the sketch panel
+and the avatar (sketch_pointers.py: strokes, edit points, eraser, orbit, strokes on the face),
+the timeline (timeline_controller.py: keys, playback; timeline_store.py: its files), the export
+flow (export.py) and the session's attempts (build_attempts.py)."""
 
 from __future__ import annotations
 
@@ -14,37 +15,30 @@ import numpy as np
 import pygame
 
 from engine.pose import Pose
-from engine.sketch import canvas_curve, mesh_stroke
-from engine.stroke import Stroke
-from engine.timeline import Timeline, load_timeline, save_timeline
+from engine.timeline import Timeline
 from game.avatar_view import AvatarView
 from game.input import CANCEL, DOWN, MOVE, UP, Pointer
 from game.scenes.base import UIScene
+from game.scenes.build_attempts import finish_pose_attempt, running_session
 from game.scenes.character_select import load_characters, thumbnails
 from game.scenes.face_editor import FaceEditor
+from game.scenes.sketch_pointers import SketchPointers
 from game.scenes.timeline_controller import TimelineController
+from game.scenes.timeline_store import read_timeline_keys, save_timeline_file, timelines_dir
 from game.widgets import theme
 from game.widgets.base import Card
 from game.widgets.icons import icon
 from game.widgets.sketch_panel import (
-    GRAB_CANVAS,
-    GRAB_NOW,
-    HOLD_S,
-    POINT_HIT,
-    POINT_RADIUS,
-    STILL_PX,
     SketchPanel,
 )
 from game.widgets.slider import Slider
-from game.widgets.timeline_strip import DURATION_RANGE, KeyEntry, TimelineStrip
+from game.widgets.timeline_strip import KeyEntry, TimelineStrip
 
 log = logging.getLogger(__name__)
 
 PRESET_ORDER = ("neutral", "joy", "sadness", "anger", "fear", "disgust", "surprise")
 EASE_ICON = {"cosine": "ease_smooth", "linear": "ease_linear", "catmull-rom": "ease_smooth"}
 THUMB = 112
-FACE_PREVIEW_EVERY = 4  # updates between live previews of a stroke drawn on the face
-EDGE_MARGIN = 0.25  # strokes and point drags may reach a quarter canvas past its edges
 
 
 class BuildAFaceScene(UIScene):
@@ -65,6 +59,10 @@ class BuildAFaceScene(UIScene):
         lambda self: self.tl.anim_pose, lambda self, v: setattr(self.tl, "anim_pose", v)
     )
 
+    # the pointers' state lives in game/scenes/sketch_pointers.py
+    roles = property(lambda self: self.pointers.roles)
+    hot = property(lambda self: self.pointers.hot, lambda self, v: setattr(self.pointers, "hot", v))
+
     def __init__(self, app, character_id: str | None = None) -> None:
         self.chars = load_characters(app)
         if not self.chars:
@@ -75,16 +73,13 @@ class BuildAFaceScene(UIScene):
         self.character = self.chars[cid]
         self.editor = FaceEditor(self.character, app.event_log, lambda: app.time)
         self.view = AvatarView(app, self.character, (512, 512))
-        self.roles: dict[str, dict] = {}
-        self.hot: str | None = None
+        self.pointers = SketchPointers(self)
         self.selected: str | None = None
         self.eraser = False
         self.face_mode = False
         self.chooser_open = False
         self.tl = TimelineController()
         self.toasts: list[list] = []  # [icon, x, y, time left]
-        self._face_tick = 0
-        self._stroke_dirty = False
         saved = app.state.get("face") if self.keeps_face else None
         if saved:  # back from the mode select: the face and timeline are still there
             from engine.history import History
@@ -442,11 +437,7 @@ class BuildAFaceScene(UIScene):
             return None
 
     def _session(self):
-        """The therapist's running session, when this scene records attempts into one."""
-        runner = self.app.state.get("therapist_session")
-        if self.attempt_mode and runner is not None and not getattr(runner, "ended", False):
-            return runner
-        return None
+        return running_session(self.app, self.attempt_mode)
 
     def enter(self) -> None:
         super().enter()
@@ -470,22 +461,9 @@ class BuildAFaceScene(UIScene):
         self._sync_widgets()
 
     def _finish_attempt(self, runner) -> None:
-        """The saved pose's attempt, with the emotion it was built for (game.pose_emotion):
-        the target, else the nearest preset (marked), a preset tap marked as a preset."""
-        from game.camera.match import preset_poses
-        from game.pose_emotion import pose_emotion
-
-        target = getattr(runner.attempt, "emotion", None)
-        pe = pose_emotion(
-            self.character,
-            self.editor.joints,
-            preset_poses(self.app),
-            target=target,
-            preset_tap=self.editor.preset_tap,
+        finish_pose_attempt(
+            self.app, runner, self.character, self.editor.joints, self.editor.preset_tap
         )
-        if pe.score is not None:
-            runner.score(pe.score)
-        runner.end_attempt(success=True, emotion=pe.emotion, target_pose=pe.target_pose)
 
     def tap_key(self, i: int) -> None:
         self.stop()
@@ -557,29 +535,13 @@ class BuildAFaceScene(UIScene):
             self._sync_widgets()
 
     def timelines_dir(self):
-        """The child's own folder during a therapist's session (deleted with the child),
-        else the shared one (game/storage/files.py)."""
-        from game.storage.files import child_folder
-
-        runner = self.app.state.get("therapist_session")
-        child = runner.child.id if runner is not None and not runner.ended else None
-        return child_folder(self.app.data_dir, "timelines", child)
+        return timelines_dir(self.app)
 
     def save_timeline(self) -> None:
-        import time as _time
-
         if not self.keys:
             return
-        stamp = _time.strftime("%Y%m%d-%H%M%S", _time.localtime(self.app.wall_clock()))
-        path = self.timelines_dir() / f"timeline-{stamp}.json"
-        n = 1
-        while path.exists():
-            n += 1
-            path = self.timelines_dir() / f"timeline-{stamp}-{n}.json"
-        try:
-            save_timeline(path, self.timeline())
-        except OSError as exc:
-            log.warning("timeline not saved: %s", exc)
+        path = save_timeline_file(self.app, self.timeline())
+        if path is None:
             return
         self.app.event_log.record("timeline_saved", file=path.name, keys=len(self.keys))
         self.app.sounds.play("save")
@@ -596,23 +558,12 @@ class BuildAFaceScene(UIScene):
         )
 
     def load_timeline_file(self, path) -> bool:
-        try:
-            tl = load_timeline(path)
-        except (OSError, ValueError) as exc:
-            log.warning("timeline %s not opened: %s", path, exc)
+        read = read_timeline_keys(path, self.strip.capacity(), self._thumbnail)
+        if read is None:
             return False
         self.stop()
-        keys = list(tl.keys)
-        self.keys.clear()
-        for i, k in enumerate(keys):
-            dur = keys[i + 1].time - k.time if i + 1 < len(keys) else 1.0
-            self.keys.append(
-                KeyEntry(
-                    k.pose, float(np.clip(dur, *DURATION_RANGE)), k.ease, self._thumbnail(k.pose)
-                )
-            )
-        del self.keys[self.strip.capacity() :]
-        self.loop = tl.loop
+        self.keys[:] = read[0]
+        self.loop = read[1]
         self.strip.selected = None
         self.app.event_log.record(
             "timeline_opened", file=str(getattr(path, "name", path)), keys=len(self.keys)
@@ -647,295 +598,18 @@ class BuildAFaceScene(UIScene):
                 self._sync_widgets()
             return
         if ev.kind == DOWN:
-            self._down(ev)
+            self.pointers.down(ev)
         elif ev.kind == MOVE:
-            self._move(ev)
+            self.pointers.move(ev)
         elif ev.kind in (UP, CANCEL):
-            self._up(ev)
-            self._sync_widgets()
-
-    def _edit_point_at(self, x: float, y: float):
-        """(region, index, distance px) of the edit point dot nearest (x, y) within POINT_HIT,
-        or None. A point of the canvas under the finger wins over a nearer one of the canvas
-        next door (the lip canvases touch) unless that one is under the finger itself."""
-        under = self.editor.rig.region_at(*self.panel.to_panel(x, y))
-        best, best_d = None, float(POINT_HIT)
-        for region, pts in self.panel.point_spots(self.editor.rig, self.editor.pose).items():
-            d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
-            i = int(np.argmin(d))
-            cost = float(d[i]) + (POINT_RADIUS if under and region != under else 0.0)
-            if cost < best_d:
-                best, best_d = (region, i, float(d[i])), cost
-        return best
-
-    def _grab_now(self, hit, region_under) -> bool:
-        """Grab at once (on the dot, or a touch off every canvas) or wait for a hold."""
-        name, _, dist = hit
-        h = self.panel.canvas_px(self.editor.rig.region(name).canvas).h
-        return region_under is None or dist <= min(GRAB_NOW, GRAB_CANVAS * h)
-
-    def _start_edit(self, pid, region: str, index: int, at) -> None:
-        origin = self.editor.canvas_points(region)[index]
-        self.roles[pid] = {
-            "role": "edit",
-            "region": region,
-            "index": index,
-            "moved": False,
-            "point": None,
-            "anchor": at,  # the finger moves the point by its own motion: no jump
-            "origin": np.asarray(origin, np.float64),
-        }
-        self.hot = region
-
-    def _clamped_sample(self, region: str, x: float, y: float):
-        """A stroke sample at (x, y) px, clamped to the region's canvas with the margin edit
-        point drags have (a quarter canvas each side): a pointer far outside the window never
-        reaches the stroke. Returns (panel-normalized xy, window px)."""
-        canvas = self.editor.rig.region(region).canvas
-        c = np.clip(self.panel.px_to_canvas(canvas, x, y), -EDGE_MARGIN, 1 + EDGE_MARGIN)
-        xy = canvas.denormalize(c[None])[0]
-        px = self.panel.to_px(xy[None])[0]
-        return (float(xy[0]), float(xy[1])), (float(px[0]), float(px[1]))
-
-    def _start_stroke(self, pid, region: str, samples, px) -> bool:
-        if any(r["role"] == "stroke" for r in self.roles.values()):
-            return False
-        self.roles[pid] = {"role": "stroke", "region": region, "samples": samples, "px": px}
-        self.hot = region
-        self.app.sounds.play("draw")
-        return True
-
-    def _region_at(self, x, y, margin: float = 0.0) -> str | None:
-        """The canvas under (x, y); with ``margin`` px, the nearest canvas that close (a small
-        finger that lands just outside a canvas still draws there)."""
-        if not self.sketch_rect.collidepoint(x, y):
-            return None
-        region = self.editor.rig.region_at(*self.panel.to_panel(x, y))
-        if region is not None or margin <= 0:
-            return region
-        best, best_d = None, margin
-        for r in self.editor.rig.regions:
-            cr = self.panel.canvas_px(r.canvas)
-            dx = max(cr.left - x, 0, x - cr.right)
-            dy = max(cr.top - y, 0, y - cr.bottom)
-            d = float(np.hypot(dx, dy))
-            if d <= best_d:
-                best, best_d = r.name, d
-        return best
-
-    def _down(self, ev: Pointer) -> None:
-        if self.sketch_rect.collidepoint(ev.x, ev.y):
-            if ev.button != 1:
-                return
-            self.stop()
-            if self.eraser:
-                self.roles[ev.id] = {"role": "erase"}
-                self._erase_at(ev.x, ev.y)
-                return
-            hit = self._edit_point_at(ev.x, ev.y)
-            region = self._region_at(ev.x, ev.y, margin=self.px(24))
-            if hit is not None and self._grab_now(hit, region):
-                self._start_edit(ev.id, hit[0], hit[1], (ev.x, ev.y))
-                return
-            if region is None:
-                return
-            xy, px = self._clamped_sample(region, ev.x, ev.y)
-            if hit is not None:  # near a point: a hold grabs it, a move draws a new stroke
-                self.roles[ev.id] = {
-                    "role": "pending",
-                    "hit": hit[:2],
-                    "region": region,
-                    "start": (ev.x, ev.y),
-                    "age": 0.0,
-                    "samples": [(*xy, ev.t)],
-                    "px": [px],
-                }
-                return
-            self._start_stroke(ev.id, region, [(*xy, ev.t)], [px])
-            return
-        if self.avatar_rect.collidepoint(ev.x, ev.y):
-            on_avatar = [p for p, r in self.roles.items() if r.get("avatar")]
-            if ev.button == 3 or on_avatar:
-                for p in on_avatar:  # a second finger turns the gesture into an orbit
-                    if self.roles[p]["role"] == "face":
-                        self.editor.preview(None)
-                    self.roles[p] = {
-                        "role": "orbit",
-                        "avatar": True,
-                        "last": self.roles[p].get("last", (ev.x, ev.y)),
-                    }
-                self.roles[ev.id] = {"role": "orbit", "avatar": True, "last": (ev.x, ev.y)}
-                return
-            local = (ev.x - self.avatar_rect.x, ev.y - self.avatar_rect.y)
-            if self.eraser:
-                region = self.view.pick_region(*local)
-                if region is not None and self.editor.erase(region):
-                    self.app.sounds.play("erase")
-                return
-            if self.face_mode and ev.button == 1:
-                self.stop()
-                self.roles[ev.id] = {
-                    "role": "face",
-                    "avatar": True,
-                    "px": [local],
-                    "last": (ev.x, ev.y),
-                }
-                return
-            self.roles[ev.id] = {
-                "role": "orbit",
-                "avatar": True,
-                "last": (ev.x, ev.y),
-                "start": (ev.x, ev.y),
-                "tap": True,
-            }
-
-    def _move(self, ev: Pointer) -> None:
-        role = self.roles.get(ev.id)
-        if role is None:
-            if not ev.pressed:
-                self.hot = self._region_at(ev.x, ev.y)
-            return
-        kind = role["role"]
-        if kind == "pending":
-            xy, px = self._clamped_sample(role["region"], ev.x, ev.y)
-            role["samples"].append((*xy, ev.t))
-            role["px"].append(px)
-            if np.hypot(ev.x - role["start"][0], ev.y - role["start"][1]) > STILL_PX:
-                self.roles.pop(ev.id)  # it moved before the hold: a new stroke
-                if self._start_stroke(ev.id, role["region"], role["samples"], role["px"]):
-                    self._stroke_dirty = True
-            return
-        if kind == "stroke":
-            xy, px = self._clamped_sample(role["region"], ev.x, ev.y)
-            if np.hypot(*(np.subtract(px, role["px"][-1]))) >= 1.0:
-                role["samples"].append((*xy, ev.t))
-                role["px"].append(px)
-                self._stroke_dirty = True
-        elif kind == "edit":
-            canvas = self.editor.rig.region(role["region"]).canvas
-            moved = self.panel.px_to_canvas(canvas, ev.x, ev.y) - self.panel.px_to_canvas(
-                canvas, *role["anchor"]
-            )
-            p = np.clip(role["origin"] + moved, -EDGE_MARGIN, 1 + EDGE_MARGIN)
-            role["point"], role["moved"] = p, True
-            self.editor.preview(self.editor.moved_point_pose(role["region"], role["index"], p))
-        elif kind == "erase":
-            self._erase_at(ev.x, ev.y)
-        elif kind == "orbit":
-            lx, ly = role["last"]
-            n = max(1, sum(1 for r in self.roles.values() if r["role"] == "orbit"))
-            self.view.orbit((ev.x - lx) / n, (ev.y - ly) / n)
-            role["last"] = (ev.x, ev.y)
-            if role.get("tap") and np.hypot(ev.x - role["start"][0], ev.y - role["start"][1]) > 10:
-                role["tap"] = False
-        elif kind == "face":
-            ar = self.avatar_rect
-            local = (
-                min(max(ev.x, ar.left), ar.right) - ar.x,
-                min(max(ev.y, ar.top), ar.bottom) - ar.y,
-            )
-            if np.hypot(*(np.subtract(local, role["px"][-1]))) >= 1.0:
-                role["px"].append(local)
-                role["dirty"] = True
-
-    def _up(self, ev: Pointer) -> None:
-        role = self.roles.pop(ev.id, None)
-        if role is None:
-            return
-        kind = role["role"]
-        cancelled = ev.kind == CANCEL
-        if kind == "pending":  # a quick still tap next to a point: it just picks the region
-            self.selected = role["hit"][0]
-            return
-        if kind == "stroke":
-            self.hot = None
-            self._stroke_dirty = False
-            samples = np.array(role["samples"], np.float64)
-            if cancelled:
-                self.editor.preview(None)
-                return
-            if len(samples) >= 2 and np.ptp(samples[:, :2], axis=0).max() > 0.004:
-                curve = canvas_curve(self.editor.rig, role["region"], Stroke(samples))
-                self.editor.set_curve(role["region"], curve, "canvas", len(samples))
-                self.app.sounds.play("curve")
-            else:
-                self.editor.preview(None)
-            self.selected = role["region"]
-        elif kind == "edit":
-            self.hot = None
-            if role["moved"] and not cancelled:
-                self.editor.move_point(role["region"], role["index"], role["point"])
-                self.app.sounds.play("edit")
-            else:
-                self.editor.preview(None)
-            self.selected = role["region"]
-        elif kind == "orbit":
-            if not any(r["role"] == "orbit" for r in self.roles.values()):
-                self.view.release()  # the head springs back to the front
-            if role.get("tap") and not cancelled:
-                local = (ev.x - self.avatar_rect.x, ev.y - self.avatar_rect.y)
-                region = self.view.pick_region(*local)
-                if region is not None:
-                    self.selected = region
-        elif kind == "face":
-            self.editor.preview(None)
-            if cancelled or len(role["px"]) < 2:
-                return
-            result = self._face_curve(role["px"])
-            if result is not None:
-                region, curve = result
-                self.editor.set_curve(region, curve, curve.kind, len(role["px"]))
-                self.selected = region
-                self.app.sounds.play("curve")
-
-    def _face_curve(self, px):
-        try:
-            return mesh_stroke(
-                self.editor.rig,
-                self.view.camera,
-                np.asarray(px, np.float64),
-                self.editor.pose,
-                self.editor.joints,
-                whole_stroke=True,
-            )
-        except ValueError as exc:
-            log.debug("face stroke ignored: %s", exc)
-            return None
-
-    def _erase_at(self, x, y) -> None:
-        region = self._region_at(x, y)
-        if region is not None and self.editor.erase(region):
-            self.app.sounds.play("erase")
-            if self.selected == region:
-                self.selected = None
+            self.pointers.up(ev)
             self._sync_widgets()
 
     # --- update / draw ----------------------------------------------------------------------
     def update(self, dt: float) -> None:
         super().update(dt)
         self.view.update(dt)
-        for pid, role in list(self.roles.items()):
-            if role["role"] == "pending":
-                role["age"] += dt
-                if role["age"] >= HOLD_S:  # held still: grab the point
-                    self._start_edit(pid, *role["hit"], role["start"])
-        if self._stroke_dirty:  # the region follows the stroke live
-            self._stroke_dirty = False
-            for role in self.roles.values():
-                if role["role"] == "stroke" and len(role["samples"]) >= 2:
-                    samples = np.array(role["samples"], np.float64)
-                    if np.ptp(samples[:, :2], axis=0).max() > 0.002:
-                        curve = canvas_curve(self.editor.rig, role["region"], Stroke(samples))
-                        self.editor.preview(self.editor.pose.with_curve(role["region"], curve))
-        self._face_tick += 1
-        if self._face_tick % FACE_PREVIEW_EVERY == 0:
-            for role in self.roles.values():
-                if role["role"] == "face" and role.get("dirty") and len(role["px"]) >= 2:
-                    role["dirty"] = False
-                    result = self._face_curve(role["px"])
-                    if result is not None:
-                        self.editor.preview(self.editor.pose.with_curve(*result))
-                        role["region"] = result[0]
+        self.pointers.update(dt)
         if self.playing:
             head, ended = self.tl.advance(dt, self.editor.rig)
             if head is not None:
@@ -955,9 +629,8 @@ class BuildAFaceScene(UIScene):
     def glow_region(self) -> str | None:
         if self.hot is not None:
             return self.hot
-        for role in self.roles.values():
-            if role["role"] == "face" and role.get("region"):
-                return role["region"]
+        if self.pointers.face_region() is not None:
+            return self.pointers.face_region()
         if self.slider._owner is not None:
             return self.selected
         return None
@@ -967,18 +640,10 @@ class BuildAFaceScene(UIScene):
         ar = self.avatar_rect
         img = self.view.surface(self.display_joints(), self.glow_region())
         surface.blit(img, ar)
-        for role in self.roles.values():
-            if role["role"] == "face" and len(role["px"]) >= 2:
-                pts = [(ar.x + x, ar.y + y) for x, y in role["px"]]
-                theme.thick_polyline(surface, theme.PEACH, pts, 5)
-        live = None
-        live_px = None
-        for role in self.roles.values():
-            if role["role"] == "stroke":
-                live, live_px = role["region"], role["px"]
-        dragging = next(
-            ((r["region"], r["index"]) for r in self.roles.values() if r["role"] == "edit"), None
-        )
+        for px in self.pointers.face_strokes():
+            theme.thick_polyline(surface, theme.PEACH, [(ar.x + x, ar.y + y) for x, y in px], 5)
+        live, live_px = self.pointers.live_stroke()
+        dragging = self.pointers.dragging()
         self.panel.draw(
             surface,
             self.editor.rig,

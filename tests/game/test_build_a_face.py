@@ -513,7 +513,7 @@ def test_stacked_preset_points_are_fanned_out_and_each_can_be_grabbed(leo):
         assert d.min() >= FAN_GAP - 0.5, (name, d.min())
     for region, pts in scene.panel.point_spots(scene.editor.rig, scene.editor.pose).items():
         for i, (x, y) in enumerate(pts):
-            hit = scene._edit_point_at(x, y)
+            hit = scene.pointers.edit_point_at(x, y)
             assert hit is not None and hit[:2] == (region, i), (region, i, hit)
 
 
