@@ -4,6 +4,7 @@ archive, change the PIN, delete the child completely."""
 
 from __future__ import annotations
 
+import numpy as np
 import pygame
 import pytest
 
@@ -392,3 +393,77 @@ def test_mode_select_shows_only_the_modes_the_session_picked(env):
     config = SessionConfig(modes=("build", "mirror"))
     app.state["therapist_session"] = SessionRunner.start(db, child, config, None, app.clock)
     assert tiles() == {"mode_build", "mode_mirror"}
+
+
+def _top_centre(app):
+    """The screen's top band around its centre (where the end-of-session badge glows)."""
+    app.step(1 / 30)
+    img = pygame.surfarray.array3d(app.screen).astype(int)
+    w, h = app.size
+    return img[w // 2 - 60 : w // 2 + 60, : int(h * 0.14)]
+
+
+def test_the_planned_length_over_signals_gently_in_the_real_session_loop(env, tmp_path):
+    """Issue 14 item 4, through the real loop: the therapist starts a 5-minute session with
+    the on-screen controls, the child taps into Build-a-Face and draws; on the wall clock the
+    session runs its planned length out: a soft clock badge glows at the top (pixels there
+    change, a soft note plays once, the log has one session_time_over), play goes on and the
+    badge follows to the next screen; ending the session takes it away."""
+    from game.scenes.build_a_face import BuildAFaceScene
+    from tests.game.helpers import canvas_stroke_points, drag
+
+    app, db = env, env.storage
+    app.open_therapist_area()
+    tap(app, "new_child")
+    type_name(app, "lia")
+    [child] = db.children()
+    tap(app, f"child_{child.id}")
+    tap(app, "start_session")
+    slider = app.top.sliders["length_min"]
+    x = slider.rect.left + 2  # to the bottom: 5 minutes
+    app.dispatch(Pointer(DOWN, "mouse", x, slider.rect.centery, app.time, 1, True))
+    app.dispatch(Pointer(UP, "mouse", x, slider.rect.centery, app.time, 1, False))
+    tap(app, "start")
+    runner = app.state["therapist_session"]
+    assert runner.config.length_min == 5 and app.top.name == "start"
+    started = app.clock.t
+    start_quiet = _top_centre(app)
+
+    tap(app, "play")
+    tap(app, f"char_{app.provider.list()[0]}")
+    tap(app, "mode_build")
+    scene = app.top
+    assert isinstance(scene, BuildAFaceScene)
+    drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
+    quiet = _top_centre(app)
+
+    def over_count():
+        return sum(1 for e in db.events() if e.kind == "session_time_over")
+
+    app.clock.t = started + 5 * 60 - 5  # not yet
+    now = _top_centre(app)
+    assert (np.abs(now - quiet).sum(axis=2) > 30).sum() < 20
+    assert over_count() == 0 and "soft" not in app.sounds.played
+
+    app.clock.t = started + 5 * 60 + 1  # the planned length is over
+    glowing = _top_centre(app)
+    assert (np.abs(glowing - quiet).sum(axis=2) > 30).sum() > 400
+    app.screenshot(tmp_path / "session-over.png")
+    for _ in range(30):  # many frames later: still once
+        app.clock.t += 1.0
+        app.step(1 / 30)
+    app.event_log.flush()
+    assert over_count() == 1 and app.sounds.played.count("soft") == 1
+
+    drag(app, canvas_stroke_points(scene, "brow_R", "raise"))  # the game goes on
+    assert {"mouth_upper", "brow_R"} <= set(scene.editor.pose.curves)
+    tap(app, "back")  # the badge follows to the next screen
+    assert app.top.name != "build_a_face"
+    assert (np.abs(_top_centre(app) - quiet).sum(axis=2) > 30).sum() > 400
+
+    app.open_therapist_area()  # the therapist decides: ends the session
+    tap(app, "end_session")
+    assert runner.ended
+    app.go_start()
+    calm = _top_centre(app)
+    assert (np.abs(calm - start_quiet).sum(axis=2) > 30).sum() < 20  # no badge any more
