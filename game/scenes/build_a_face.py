@@ -137,8 +137,10 @@ class BuildAFaceScene(UIScene):
         )
         presets = self._preset_names()
         left, right_edge = m + 2 * (b + m), w - 3 * (m + b) - m
-        pb = min(b, (right_edge - left) // max(1, len(presets)) - m // 2)
-        pb = max(64, pb)
+        # the presets share the room between the character and undo buttons (never over them:
+        # at 800x600 a 64 px floor pushed the surprise face onto the undo button)
+        pb = min(b, (right_edge - left + m // 2) // max(1, len(presets)) - m // 2)
+        pb = max(40, pb)
         total = len(presets) * (pb + m // 2) - m // 2
         x0 = max(left, min((w - total) // 2, right_edge - total))
         for i, name in enumerate(presets):
@@ -620,6 +622,10 @@ class BuildAFaceScene(UIScene):
             t[3] -= dt
         self.toasts = [t for t in self.toasts if t[3] > 0]
         self.front_button.enabled = not self.view.is_front
+
+    def busy_rects(self):
+        """Where overlays (the end-of-session badge) must not sit: the drawing areas."""
+        return [self.sketch_rect, self.avatar_rect]
 
     def display_joints(self) -> np.ndarray:
         if self.anim_pose is not None:

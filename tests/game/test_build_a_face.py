@@ -664,7 +664,11 @@ def test_a_gentle_signal_when_the_planned_session_length_is_over(face):
     changed = np.argwhere(np.abs(after.astype(int) - before.astype(int)).sum(axis=2) > 30)
     w, h = app.size
     assert len(changed) > 200
-    assert changed[:, 1].max() < h * 0.16 and abs(changed[:, 0].mean() - w / 2) < w * 0.05
+    assert changed[:, 1].max() < h * 0.16  # at the top
+    # on no control: the top centre holds the preset faces, so it finds a free spot
+    buttons = [b.rect for b in scene.ui.widgets if getattr(b, "visible", True) and b.rect.w]
+    covered = [r for r in buttons if any(r.collidepoint(int(x), int(y)) for x, y in changed)]
+    assert not covered, covered
     assert app.event_log.count("session_time_over") == 1  # once, not every frame
     assert app.sounds.played.count("soft") == 1
     drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))  # the game goes on

@@ -396,11 +396,10 @@ def test_mode_select_shows_only_the_modes_the_session_picked(env):
 
 
 def _top_centre(app):
-    """The screen's top band around its centre (where the end-of-session badge glows)."""
+    """The screen's top band (where the end-of-session badge glows)."""
     app.step(1 / 30)
     img = pygame.surfarray.array3d(app.screen).astype(int)
-    w, h = app.size
-    return img[w // 2 - 60 : w // 2 + 60, : int(h * 0.14)]
+    return img[:, : int(app.size[1] * 0.14)]
 
 
 def test_the_planned_length_over_signals_gently_in_the_real_session_loop(env, tmp_path):
