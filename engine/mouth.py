@@ -23,9 +23,12 @@ CORNER_GAIN = 0.6
 # The lower lip's joints keep at least INSIDE × (their neutral distance to the corner) away from
 # the corners (and from each other): past that the skin between them shears and turns over.
 # Moves beyond KNEE × that distance are eased in smoothly (tanh) so the limit is never a wall.
-INSIDE = 0.7
-KNEE = 0.9
-MIN_WIDTH = 0.3
+INSIDE = 0.8
+KNEE = 0.95
+MIN_WIDTH = 0.36
+# how far (× half the mouth's width) a corner may move outwards (a line drawn on the face far
+# past the corners pulled them out until the cheek beside them folded over: a bright wedge)
+CORNER_OUT = 0.45
 # how far (× half the mouth's width) a mouth joint may move sideways
 MAX_SHIFT = 0.25
 # the share of the lip-to-chin height the skin between them always keeps
@@ -139,7 +142,10 @@ def shape_mouth(rig: Rig, joints: np.ndarray) -> np.ndarray:
     heights again after the Z stage, with the lip edges)."""
     rows = mouth_rows(rig)
     if rows is not None:
+        x = joints[:, 0].copy()
         _between_corners(rig, joints, *rows)
+        moved = np.abs(joints[:, 0] - x) > 1e-9  # held back sideways: the depth a mesh stroke
+        joints[moved, 2] = rig.neutral[moved, 2]  # hit out there is not where it lands now
         _lower_lip_presses(rig, joints, *rows)
         _uncross(rig, joints, *rows)
     return joints
@@ -198,6 +204,10 @@ def _between_corners(rig: Rig, joints: np.ndarray, up: np.ndarray, lo: np.ndarra
     joints[inner, 0] = n[inner, 0] + np.sign(shift) * eased
     both = float(np.mean(joints[c, 0] - n[c, 0]))  # the corners' common shift (not a widening)
     joints[c, 0] += np.sign(both) * _ease_past(abs(both), limit / 2, limit) - both
+    wide = CORNER_OUT * width0 / 2  # each corner outwards: the skin beside it folds over
+    for k, side in ((c[0], -1.0), (c[1], 1.0)):
+        out = side * (joints[k, 0] - n[k, 0])
+        joints[k, 0] = n[k, 0] + side * _ease_past(out, wide / 2, wide)
     short = MIN_WIDTH * width0 - (joints[c[1], 0] - joints[c[0], 0])
     if short > 0:
         joints[c[0], 0] -= short / 2

@@ -359,8 +359,8 @@ def test_no_lip_triangle_turns_over_under_random_child_strokes(characters):
     engine/mouth.py's widths (lower joints between the corners, the mouth's sideways travel,
     the chin under the lip, the lower lip's press and slope) every lower-lip stroke turned
     20-60 lip triangles over near a corner. Known limit: when both lips are drawn lopsided in
-    opposite directions a few strokes in a hundred still turn a few triangles (on Blu up to
-    12) at a corner; measured here so it cannot grow unnoticed."""
+    different directions about one stroke in a hundred still turns a few triangles (on Blu up
+    to 9) beside a corner; bounded here so it cannot grow unnoticed."""
     combos = (
         ("mouth_upper",),
         ("mouth_lower",),
@@ -384,7 +384,7 @@ def test_no_lip_triangle_turns_over_under_random_child_strokes(characters):
             else:
                 assert turned == 0, (cid, regions, trial, turned)
         both = np.array(both_turned)
-        assert (both > 0).mean() <= 0.05 and both.max() <= 15, (cid, both[both > 0])
+        assert (both > 0).mean() <= 0.04 and both.max() <= 10, (cid, both[both > 0])
 
 
 def test_a_face_line_across_the_mouth_from_past_a_corner_is_a_mouth_stroke(characters):
@@ -411,3 +411,29 @@ def test_a_face_line_across_the_mouth_from_past_a_corner_is_a_mouth_stroke(chara
     rows = c.rig.region_joints["mouth_upper"]
     rise = np.abs(j[rows, 1] - c.rig.neutral[rows, 1])  # along the line: the middle stays,
     assert rise[1:-1].max() < 0.03 and rise.max() < 0.1, rise  # a corner follows the surface
+
+
+@pytest.mark.parametrize("reach", [-0.35, -0.25, 0.2, 0.3, 0.4])
+def test_mouth_corners_pulled_far_out_or_in_fold_no_skin(characters, reach):
+    """An upper lip whose corners are drawn far past the mouth (a line across the face, a
+    stroke from the canvas' edge a quarter canvas beyond it) or far in: the cheek beside the
+    corner stays unfolded (before engine/mouth.py's CORNER_OUT, corners 0.3 of a canvas out
+    turned 20-50 visible skin triangles over on Leo, Mia and Blu: the bright wedge beside the
+    mouth in the old docs/screenshots/10)."""
+    from engine.pose import Pose
+    from engine.sketch import curve_from_canvas_points
+    from engine.solve import neutral_points
+
+    for cid, c in characters.items():
+        front = _visible_skin(c)
+        n0 = c.mesh.face_normals[front]
+        pts = neutral_points(c.rig, "mouth_upper")
+        pts[0, 0] -= reach
+        pts[-1, 0] += reach
+        j = solve(c.rig, Pose().with_curve("mouth_upper", curve_from_canvas_points(5, pts)))
+        tri = c.posed_vertices(j)[c.mesh.faces[front]]
+        n1 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        folded = int((np.einsum("ij,ij->i", n0, n1) < 0).sum())
+        corners = c.rig.region_joints["mouth_upper"][[0, -1]]
+        moved = np.abs(j[corners, 0] - c.rig.neutral[corners, 0]).min()
+        assert folded == 0 and moved > 0.05, (cid, reach, folded, moved)
