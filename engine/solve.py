@@ -43,6 +43,30 @@ def _shared_corners(rig: Rig, pose: Pose, joints: np.ndarray):
     return corners
 
 
+def implied_curve(rig: Rig, region: str, pose: Pose, kind: str = "canvas", plane_normal=None):
+    """The curve that stands for ``region`` in ``pose`` when the pose has none: the neutral
+    curve, except an upper lip beside a lower-lip curve, whose corners the solve raises with
+    the lower lip's bend (``_shared_corners``): the neutral curve with those corners raised,
+    which solves to the same joints. Blending keyframes fills gaps with it, so a timeline
+    passes through such a key without a jump at the corners."""
+    rows = mouth_rows(rig)
+    lower = pose.curves.get("mouth_lower")
+    if region != "mouth_upper" or rows is None or lower is None or region in pose.curves:
+        return neutral_curve(rig, region, kind, pose, plane_normal)
+    targets, _ = _targets(rig, "mouth_lower", lower, pose)
+    ub0, ub1 = region_space(rig, "mouth_upper", pose)
+    lb0, lb1 = region_space(rig, "mouth_lower", pose)
+    rise = shared_corner_rise(rig, targets, ub1[1] - ub0[1], lb1[1] - lb0[1])
+    up = rows[0]
+    y = np.clip(rig.neutral[up[[0, -1]], 1] + rise, ub0[1], ub1[1])
+    pts = neutral_points(rig, region, "canvas", pose).copy()
+    xy = canvas_to_model_xy(pts[[0, -1]], UNIT, ub0, ub1)
+    xy[:, 1] = y
+    pts[[0, -1]] = model_xy_to_canvas(xy, UNIT, ub0, ub1)
+    curve = RegionCurve("canvas", len(up), pts)
+    return as_kind(rig, region, curve, kind, pose) if kind != "canvas" else curve
+
+
 def region_d(rig: Rig, pose: Pose | None, region: str) -> float:
     """The d of eq. 3.3 for ``region``, in model units."""
     factor = pose.d_factor(region) if pose is not None else 1.0

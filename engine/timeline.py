@@ -13,7 +13,7 @@ import numpy as np
 from engine.files import FileFormatError, dump_json, load_json, require
 from engine.pose import Pose, RegionCurve
 from engine.rig import Rig
-from engine.solve import as_kind, neutral_curve
+from engine.solve import as_kind, implied_curve
 
 SCHEMA = "buildaface.timeline/1"
 EASES = ("linear", "cosine", "catmull-rom")
@@ -87,7 +87,8 @@ class Timeline:
 
 
 def _aligned(rig: Rig, poses: tuple[Pose, ...]):
-    """Per region, the curves of all poses in one kind (neutral curves fill gaps)."""
+    """Per region, the curves of all poses in one kind (gaps filled with the curve the solve
+    implies: neutral, or an upper lip with the corners a lower lip alone raised)."""
     regions = sorted({r for p in poses for r in p.curves})
     out = {}
     for region in regions:
@@ -98,7 +99,7 @@ def _aligned(rig: Rig, poses: tuple[Pose, ...]):
         normal = next((c.plane_normal for c in present if c.plane_normal is not None), None)
         curves = []
         for p in poses:
-            c = p.curves.get(region) or neutral_curve(rig, region, kind, p, normal)
+            c = p.curves.get(region) or implied_curve(rig, region, p, kind, normal)
             curves.append(as_kind(rig, region, c, kind, p))
         out[region] = curves
     return out

@@ -437,3 +437,24 @@ def test_mouth_corners_pulled_far_out_or_in_fold_no_skin(characters, reach):
         corners = c.rig.region_joints["mouth_upper"][[0, -1]]
         moved = np.abs(j[corners, 0] - c.rig.neutral[corners, 0]).min()
         assert folded == 0 and moved > 0.05, (cid, reach, folded, moved)
+
+
+def test_a_lower_lip_key_blends_without_a_jump_at_the_corners(characters):
+    """A key with a lower lip and no upper lip has its corners raised by the lower lip's bend;
+    blending fills the upper lip's gap with the curve that implies (engine.solve.implied_curve:
+    it solves to the very same joints), so a timeline arriving at that key has no jump."""
+    from engine.solve import implied_curve
+    from engine.timeline import Timeline
+
+    for cid, c in characters.items():
+        smile = sketch_pose(c.rig, {"mouth_lower": [(0.12, 0.25), (0.5, 0.8), (0.88, 0.25)]})
+        j = solve(c.rig, smile)
+        up = implied_curve(c.rig, "mouth_upper", smile)
+        np.testing.assert_allclose(solve(c.rig, smile.with_curve("mouth_upper", up)), j, atol=1e-9)
+        frown = sketch_pose(
+            c.rig, {"mouth_upper": stroke_through([(0, 0.9), (0.5, 0.2), (1, 0.9)])}
+        )
+        tl = Timeline.from_durations([frown, smile], [1.0, 1.0])
+        near = solve(c.rig, tl.sample(0.999, c.rig))
+        corners = c.rig.region_joints["mouth_upper"][[0, -1]]
+        assert np.abs(near[corners] - j[corners]).max() < 0.005, cid
