@@ -199,14 +199,6 @@ def descriptor_shape(d: np.ndarray) -> np.ndarray:
     return np.asarray(d, np.float64)[_SHAPE_COLUMNS]
 
 
-def neutral_descriptor(descriptors) -> np.ndarray:
-    """A calibrated neutral: the per-entry median of calm frames' descriptors (N, D)."""
-    d = np.asarray(descriptors, np.float64)
-    if d.ndim != 2 or len(d) == 0:
-        raise ValueError("a neutral needs at least one descriptor")
-    return np.median(d, axis=0)
-
-
 # --- the avatar side: presets as edit-point moves ----------------------------------------------
 def _partner(name: str) -> str:
     """brow_R <-> brow_L, mouth_upper -> itself."""
@@ -257,8 +249,15 @@ class Performance:
         self._neutral = np.vstack([self._wide(r, neutral_points(rig, r)) for r in self.regions])
         self._joint_rows = self._joint_row_matrix()
         self._drivers = driver_matrix(self.joints)
-        self._areas = self._area_bases(presets)
-        basis = np.concatenate([b for _a, _m, b in self._areas.values()])
+        self._preset_poses = dict(presets)
+        self._moves: dict[str, np.ndarray] = {}  # preset and mirror-image moves, by basis name
+        self._bases: dict[tuple[str, ...], np.ndarray] = {}  # basis names -> (K, P, 2)
+        self._masks: dict[tuple[str, tuple[str, ...]], np.ndarray] = {}
+        placements = list(dict.fromkeys(self.model.placements.values()))
+        for placement in placements:  # every basis the model can use (ValueError when lacking)
+            for area in placement.areas:
+                self._area_basis(area)
+        basis = np.concatenate(list(self._bases.values()))
         # the limits are the same on both sides (the one-sided sneer reaches one side only: a
         # limit it set on one side alone would clip a wide smile on the other, a lopsided face)
         mirrored = np.array([self._mirror_moves(b) for b in basis])
@@ -306,32 +305,36 @@ class Performance:
                 out[other] = mine[::-1]
         return out
 
-    def _area_bases(self, presets: Mapping[str, Pose]):
-        """Per fitted area: (its model, the (P, 1) mask of the edit points it moves, the basis
-        poses' moves (K, P, 2) in its basis order)."""
-        placement = self.model.placements["prior"]
-        names = [a.name for a in placement.areas]
-        moves: dict[str, np.ndarray] = {}
-        out = {}
-        for area in placement.areas:
-            if area.kind != "softmax":
-                raise ValueError(f"area '{area.name}' is not a blend of basis poses")
-            rows = []
-            for name in area.basis_names:
-                base = name[: -len(MIRROR_SUFFIX)] if name.endswith(MIRROR_SUFFIX) else name
-                if base not in presets:
-                    raise ValueError(f"no preset '{base}' to blend")
-                if base not in moves:
-                    moves[base] = self._preset_moves(presets[base])
-                rows.append(self._mirror_moves(moves[base]) if base != name else moves[base])
+    def _basis_moves(self, name: str) -> np.ndarray:
+        """The moves (P, 2) of basis pose ``name``: a preset, or "NAME~mirror" its mirror."""
+        if name not in self._moves:
+            base = name[: -len(MIRROR_SUFFIX)] if name.endswith(MIRROR_SUFFIX) else name
+            if base not in self._preset_poses:
+                raise ValueError(f"no preset '{base}' to blend")
+            moves = self._preset_moves(self._preset_poses[base])
+            self._moves[name] = self._mirror_moves(moves) if base != name else moves
+        return self._moves[name]
+
+    def _area_basis(self, area) -> np.ndarray:
+        """An area's basis poses' moves (K, P, 2), in its basis order."""
+        if area.kind != "softmax" or not area.basis_names:
+            raise ValueError(f"area '{area.name}' is not a blend of basis poses")
+        key = tuple(area.basis_names)
+        if key not in self._bases:
+            self._bases[key] = np.array([self._basis_moves(n) for n in key])
+        return self._bases[key]
+
+    def _area_mask(self, area, names: tuple[str, ...]) -> np.ndarray:
+        """(P, 1): the edit points an area moves among a placement's areas ``names``."""
+        key = (area.name, names)
+        if key not in self._masks:
             mask = np.zeros((len(self._neutral), 1))
             for region, sl in self._rows.items():
-                group = region.split("_")[0]
-                mine = REGION_AREA.get(group, "mouth")
+                mine = REGION_AREA.get(region.split("_")[0], "mouth")
                 if len(names) == 1 or mine == area.name or mine not in names:
                     mask[sl] = 1.0
-            out[area.name] = (area, mask, np.array(rows))
-        return out
+            self._masks[key] = mask
+        return self._masks[key]
 
     def _joint_row_matrix(self) -> np.ndarray:
         """(P, J): how each joint's move moves the edit points (the joint's own edit point; a
@@ -388,34 +391,42 @@ class Performance:
 
     # --- face -> pose ---------------------------------------------------------------------
     def _delta(self, d, neutral, weight):
-        """(the placement, descriptor delta) exactly as ``FittedModel.place_descriptor``."""
+        """(the placement, the descriptor delta, the neutral used) as
+        ``FittedModel.place_descriptor`` picks them."""
         m = self.model
         d = np.asarray(d, np.float64)
         if neutral is None:
-            return m.placements["prior"], d - m.neutral, m.neutral
-        w = m.calibration_weight if weight is None else float(weight)
-        own = w * np.asarray(neutral, np.float64) + (1.0 - w) * m.neutral
-        return m.placements["calibrated"], d - own, own
+            own = m.neutral
+        else:
+            w = m.calibration_weight if weight is None else float(weight)
+            own = w * np.asarray(neutral, np.float64) + (1.0 - w) * m.neutral
+        pick = getattr(m, "_delta", None)  # the model's own choice (e.g. landmarks alone)
+        if pick is not None:
+            placement, delta = pick(d, neutral, weight)
+            return placement, delta, own
+        kind = "prior" if neutral is None else "calibrated"
+        return m.placements[kind], d - own, own
 
     def weights(self, d, neutral=None, weight: float | None = None, mirrored: bool = False):
-        """Per area, the centred basis weights p(face) − p(neutral) (K,) of descriptor ``d``
-        relative to ``neutral`` (a descriptor; None: the fitted human neutral)."""
+        """Per area of the placement used, (the area, the centred basis weights
+        p(face) − p(neutral) (K,)) of descriptor ``d`` relative to ``neutral`` (a descriptor;
+        None: the fitted human neutral)."""
         placement, delta, _own = self._delta(d, neutral, weight)
         if mirrored:
             delta = mirror_descriptor(delta)
-        z = delta / placement.spread
+        # an unknown entry (NaN: no image for the appearance) counts as neutral, as in Placement
+        z = np.nan_to_num(delta / placement.spread, nan=0.0)
         zero = np.zeros_like(z)
-        out = {}
-        for area in placement.areas:
-            out[area.name] = area.probabilities(z) - area.probabilities(zero)
-        return out
+        return [(a, a.probabilities(z) - a.probabilities(zero)) for a in placement.areas]
 
     def moves(self, d, neutral=None, weight: float | None = None, mirrored: bool = False):
         """The edit-point moves (P, 2) (widest canvases) for descriptor ``d``."""
         total = np.zeros_like(self._neutral)
-        for name, dp in self.weights(d, neutral, weight, mirrored).items():
-            _area, mask, basis = self._areas[name]
-            total += self.blend * mask * np.tensordot(dp, basis, axes=1)
+        areas = self.weights(d, neutral, weight, mirrored)
+        names = tuple(a.name for a, _dp in areas)
+        for area, dp in areas:
+            basis = self._area_basis(area)
+            total += self.blend * self._area_mask(area, names) * np.tensordot(dp, basis, axes=1)
         if self.lively:
             _p, _delta, own = self._delta(d, neutral, weight)
             human = joint_displacements(
@@ -452,8 +463,4 @@ class Performance:
 
     def basis_pose(self, name: str) -> Pose:
         """A basis pose as this mapping writes it (the preset in the widest canvases)."""
-        for _area, _mask, basis in self._areas.values():
-            names = list(_area.basis_names)
-            if name in names:
-                return self.pose_from_moves(basis[names.index(name)], name)
-        raise KeyError(name)
+        return self.pose_from_moves(self._basis_moves(name), name)

@@ -124,6 +124,8 @@ def fold_model(photos, desc, train, presets):
     prior_tr = fit.prior_examples(photos, desc, neutral, train)
     placement = fit.fit_placement(prior_tr, presets)
     scoring = fit.fit_scoring(fit.place(placement, prior_tr.delta), prior_tr.label, presets)
+    if hasattr(fit, "OWN_BLEND"):  # the placement's own posterior in the meter, as fit does
+        scoring = {**scoring, "own_blend": fit.OWN_BLEND}
     return FittedModel({
         "schema": SCHEMA, "neutral": neutral.tolist(),
         "placements": {"prior": placement, "calibrated": placement}, "scoring": scoring,
@@ -131,6 +133,16 @@ def fold_model(photos, desc, train, presets):
         "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
         "calm": {"limit": 0}, "calibration_weight": fit.CALIBRATION_WEIGHT,
     })  # fmt: skip
+
+
+def match_answer(model, d, neutral, presets) -> str:
+    """``buildaface match``'s answer for a descriptor: the placed face ranked against the
+    presets by the meter, with the placement's own posterior when the model blends it in."""
+    placed = model.place_descriptor(d, neutral)
+    own = getattr(model, "emotions_descriptor", None)
+    if own is None:
+        return model.match(placed, presets)[0][0]
+    return model.match(placed, presets, emotions=own(d, neutral))[0][0]
 
 
 def calibration_neutrals(photos, index) -> dict[int, int]:
@@ -205,8 +217,8 @@ def check(
                 if calibrated and i not in cal:
                     continue
                 neutral = desc[cal[i]] if calibrated else None
-                placed = model.place_descriptor(desc[i], neutral)
-                checks[("match", calibrated)].add(label, model.match(placed, six)[0][0], f)
+                answer = match_answer(model, desc[i], neutral, six)
+                checks[("match", calibrated)].add(label, answer, f)
         for cid, ch in characters.items():
             perf = Performance(ch.rig, poses, model, lively=g[0], blend=g[1])
             for i in test:

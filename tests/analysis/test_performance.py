@@ -13,7 +13,6 @@ from analysis.performance import (
     face_descriptor,
     joint_displacements,
     mirror_shape,
-    neutral_descriptor,
 )
 from engine.solve import solve
 
@@ -86,9 +85,7 @@ def test_the_weights_are_the_fitted_placement(perf):
         (SMILE, NEUTRAL, None),
     ):
         placed = model.place_descriptor(d, neutral, weight)
-        kind = "prior" if neutral is None else "calibrated"
-        for area in model.placements[kind].areas:
-            dp = perf.weights(d, neutral, weight)[area.name]
+        for area, dp in perf.weights(d, neutral, weight):
             assert abs(dp.sum()) < 1e-9  # centred: a face at its neutral moves nothing
             cols = [FEATURE_INDEX[f] for f in area.features]
             assert np.allclose(dp @ area.basis, placed[cols], atol=1e-9)
@@ -110,10 +107,8 @@ def test_a_pose_is_canvas_curves_for_every_region(perf):
 
 
 def test_a_smile_is_mostly_joy_and_lifts_both_corners_alike(perf):
-    w = perf.weights(SMILE, NEUTRAL, 1.0)
-    area = next(iter(w))
-    names = list(perf.model.placements["calibrated"].areas[0].basis_names)
-    assert names[int(np.argmax(w[area]))] == "joy"
+    area, dp = perf.weights(SMILE, NEUTRAL, 1.0)[0]
+    assert area.basis_names[int(np.argmax(dp))] == "joy"
     joints = joints_of(perf, SMILE)
     r, lft = moved(perf, joints, "mouth_corner_R"), moved(perf, joints, "mouth_corner_L")
     assert r[1] > 0.02 * perf.rig.size and lft[1] > 0.02 * perf.rig.size
@@ -220,13 +215,6 @@ def test_the_descriptor_shape_is_the_face_frame():
     assert np.allclose(descriptor_shape(face_descriptor(pts)), face_frame(pts), atol=1e-12)
 
 
-def test_neutral_descriptor_is_the_median():
-    a, b, c = desc_of(), desc_of(smile_R=0.1), desc_of(smile_R=0.3)
-    assert np.allclose(neutral_descriptor([a, b, c]), b)
-    with pytest.raises(ValueError):
-        neutral_descriptor([])
-
-
 def test_the_weights_rule_prefers_liveliness_within_the_tolerance():
     from analysis.performance_fit import pick
 
@@ -261,23 +249,29 @@ def test_a_model_with_one_softmax_per_area_moves_each_region_by_its_area(presets
 
     base = load_model()
     params = copy.deepcopy(dict(base.params))
-    face = params["placements"]["prior"]["areas"][0]
-    feats = list(face["features"])
-    areas = []
-    for name in ("brows", "eyes", "mouth"):
-        a = copy.deepcopy(face)
-        a["name"] = name
-        a["features"] = list(AREAS[name])
-        a["basis"] = [[row[feats.index(f)] for f in AREAS[name]] for row in face["basis"]]
-        areas.append(a)
-    params["placements"] = {
-        k: {**params["placements"][k], "areas": areas} for k in ("prior", "calibrated")
-    }
+
+    def split(face):  # one softmax area -> the same softmax for each of the three areas
+        feats = list(face["features"])
+        out = []
+        for name in ("brows", "eyes", "mouth"):
+            a = copy.deepcopy(face)
+            a["name"] = name
+            a["features"] = list(AREAS[name])
+            a["basis"] = [[row[feats.index(f)] for f in AREAS[name]] for row in face["basis"]]
+            out.append(a)
+        return out
+
+    for placement in params["placements"].values():
+        if isinstance(placement, dict):  # (a string names another kind's placement)
+            placement["areas"] = split(placement["areas"][0])
     rig = content.load_character("boy").rig
     one = Performance(rig, presets, base)
     three = Performance(rig, presets, FittedModel(params))
     assert np.allclose(one.moves(SURPRISE, NEUTRAL, 1.0), three.moves(SURPRISE, NEUTRAL, 1.0))
-    areas[0]["weights"] = np.zeros_like(np.asarray(areas[0]["weights"])).tolist()
+    for placement in params["placements"].values():
+        if isinstance(placement, dict):  # the brows' model: uniform, whatever the face
+            brows = placement["areas"][0]
+            brows["weights"] = np.zeros_like(np.asarray(brows["weights"])).tolist()
     calm_brows = Performance(rig, presets, FittedModel(params), lively=0.0)
     joints = solve(rig, calm_brows.pose(SURPRISE, NEUTRAL, 1.0))
     assert np.abs(moved(calm_brows, joints, "brow_R_mid")).max() < 1e-9
