@@ -8,15 +8,16 @@ poses (the preset poses, and the mirror image of the one-sided disgust sneer) gi
 each pose the face shows. For every region of the standard rig::
 
     curve = the avatar's neutral canvas curve
-            + BLEND × Σ_k (p_k(face) − p_k(neutral)) × (preset k's curve − the neutral curve)
+            + BLEND × Σ_k (q_k(face) − q_k(neutral)) × (preset k's curve − the neutral curve)
             + LIVELY × gain ⊙ the child's own landmark displacement
 
-with p the probabilities of the area that region belongs to (brows → the brows' model, lids →
-the eyes', the rest → the mouth's; one "face" model drives every region). Centred like the
-fitted placement (``Placement.place``), a face exactly at its neutral gives exactly the
-avatar's neutral, and the avatar's features are (to the solve's non-linearity) the features
-the fitted placement gives that face: the pose means what ``buildaface match`` says the face
-means. The result is an ordinary :class:`~engine.pose.Pose` of canvas curves, solved by
+with q the probabilities p of the area that region belongs to (brows → the brows' model, lids →
+the eyes', the rest → the mouth's; one "face" model drives every region), sharpened
+(q ∝ p^SHARPEN). Centred like the fitted placement (``Placement.place``), a face exactly at its
+neutral gives exactly the avatar's neutral, and with BLEND = SHARPEN = 1 the avatar's features
+are (to the solve's non-linearity) the features the fitted placement gives that face: the pose
+means what ``buildaface match`` says the face means. The result is an ordinary
+:class:`~engine.pose.Pose` of canvas curves, solved by
 ``engine.solve`` like any stroke. There is no second deformation path.
 
 - **One neutral**: the fitted model's human neutral descriptor (no calibration), or the child's
@@ -66,12 +67,23 @@ LABEL_PRESET = {
     "sadness": "sadness",
     "surprise": "surprise",
 }
-# the fraction of the child's own landmark moves added to the fitted blend (fitted on the
-# labelled photos, person-disjoint: docs/become.md)
+# The weights below are fitted on the labelled photos, person-disjoint (analysis.performance_fit,
+# docs/become.md): the fraction of the child's own landmark moves added to the fitted blend,
 LIVELY = 0.1
-# the fitted blend's weights times this (1: the placement's features exactly; more: the avatar a
-# little livelier than the placement's average face; fitted with LIVELY)
-BLEND = 1.3
+# the blend's weights times this (1: as the placement says; more: the avatar livelier),
+BLEND = 1.0
+# the placement's probabilities sharpened to this power before they blend (1: as placed; more:
+# a face leans further towards its likeliest pose),
+SHARPEN = 2.0
+# the share of the sharpened probabilities in the blend (0: the placement's own; 1: sharpened)
+MIX = 1.0
+# None: the blend weights are the placement's probabilities; a number: they are a softmax of the
+# fitted meter's scores (0-100) of the face against every preset at this temperature, the
+# scores ``buildaface match`` ranks by (the placement's own posterior included when the meter
+# blends it in)
+TEMPERATURE: float | None = None
+# the committed weights, in analysis.performance_fit.GRID's order
+WEIGHTS = (LIVELY, BLEND, SHARPEN, MIX, TEMPERATURE)
 LIMIT_MARGIN = 1.25  # an edit point may go this far beyond the span the basis poses reach
 MIRROR_SUFFIX = "~mirror"  # analysis.fit's name for the mirror image of a one-sided basis pose
 # rig region group -> the fitted area whose probabilities move it (others: "mouth"; a model
@@ -216,7 +228,8 @@ class Performance:
     ``presets`` (name -> Pose) are the basis poses the fitted model blends (its
     ``basis_names``; a character lacking one cannot follow a face: ValueError); ``model`` the
     fitted scoring (default: the committed one); ``lively`` the fraction of the child's own
-    landmark moves added; ``blend`` multiplies the fitted blend."""
+    landmark moves added; ``blend`` multiplies the fitted blend; ``sharpen`` the power the
+    probabilities are raised to (then normalized) before they blend."""
 
     def __init__(
         self,
@@ -225,11 +238,17 @@ class Performance:
         model: FittedModel | None = None,
         lively: float = LIVELY,
         blend: float = BLEND,
+        sharpen: float = SHARPEN,
+        mix: float = MIX,
+        temperature: float | None = TEMPERATURE,
     ) -> None:
         self.rig = rig
         self.model = model if model is not None else load_model()
         self.lively = float(lively)
         self.blend = float(blend)
+        self.sharpen = float(sharpen)
+        self.mix = float(mix)
+        self.temperature = None if temperature is None else float(temperature)
         self.joints = tuple(j.name for j in rig.joints)
         self.regions = tuple(r.name for r in rig.regions)
         self.d = {r: _region_d(presets, r) for r in self.regions}
@@ -417,12 +436,75 @@ class Performance:
         # an unknown entry (NaN: no image for the appearance) counts as neutral, as in Placement
         z = np.nan_to_num(delta / placement.spread, nan=0.0)
         zero = np.zeros_like(z)
-        return [(a, a.probabilities(z) - a.probabilities(zero)) for a in placement.areas]
+        return [(a, self._sharp(a.probabilities(z)) - self._sharp(a.probabilities(zero)))
+                for a in placement.areas]  # fmt: skip
+
+    def _sharp(self, p: np.ndarray) -> np.ndarray:
+        if self.sharpen == 1.0 or self.mix == 0.0:
+            return p
+        q = np.power(p, self.sharpen)
+        return (1.0 - self.mix) * p + self.mix * q / q.sum(axis=-1, keepdims=True)
+
+    def _candidates(self) -> list[tuple[str, np.ndarray]]:
+        """(basis name, the preset's relative features) for every preset the meter ranks, and
+        the mirror image of each one-sided one (the meter takes either side)."""
+        from analysis.features import MIRROR
+
+        if not hasattr(self, "_cands"):
+            out = []
+            for name, rel in self.model.presets.items():
+                rel = np.asarray(rel, np.float64)
+                out.append((name, rel))
+                flipped = rel[list(MIRROR)]
+                if not np.allclose(flipped, rel, atol=0.05):  # one-sided (as analysis.fit)
+                    out.append((name + MIRROR_SUFFIX, flipped))
+            self._cands = out
+        return self._cands
+
+    def _scores(self, placement, delta) -> np.ndarray:
+        """The fitted meter's overall scores of a descriptor delta against every candidate."""
+        m = self.model
+        placed = placement.place(delta)
+        posterior = getattr(placement, "emotions", None)
+        own = posterior(delta) if posterior is not None else None
+        out = []
+        for name, rel in self._candidates():
+            base = name.split("~")[0]
+            if own is None:
+                out.append(m.score(placed, rel).overall)
+            else:
+                out.append(m.score(placed, rel, False, own, base).overall)
+        return np.array(out)
+
+    def score_weights(self, d, neutral=None, weight: float | None = None,
+                      mirrored: bool = False) -> np.ndarray:  # fmt: skip
+        """Centred weights (K,) over the candidates (``_candidates``): a softmax of the meter's
+        scores at ``temperature``, minus the same at the neutral itself."""
+        placement, delta, _own = self._delta(d, neutral, weight)
+        if mirrored:
+            delta = mirror_descriptor(delta)
+        delta = np.where(np.isnan(delta), 0.0, delta)
+        t = self.temperature
+
+        def soft(x):
+            e = np.exp((x - x.max()) / t)
+            return e / e.sum()
+
+        key = id(placement)
+        if getattr(self, "_rest_scores", (None,))[0] != key:
+            self._rest_scores = (key, self._scores(placement, 0.0 * delta))
+        return soft(self._scores(placement, delta)) - soft(self._rest_scores[1])
 
     def moves(self, d, neutral=None, weight: float | None = None, mirrored: bool = False):
         """The edit-point moves (P, 2) (widest canvases) for descriptor ``d``."""
         total = np.zeros_like(self._neutral)
-        areas = self.weights(d, neutral, weight, mirrored)
+        if self.temperature is not None:
+            dw = self.score_weights(d, neutral, weight, mirrored)
+            basis = np.array([self._basis_moves(n) for n, _rel in self._candidates()])
+            total += self.blend * np.tensordot(dw, basis, axes=1)
+            areas = []
+        else:
+            areas = self.weights(d, neutral, weight, mirrored)
         names = tuple(a.name for a, _dp in areas)
         for area, dp in areas:
             basis = self._area_basis(area)

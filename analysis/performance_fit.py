@@ -12,9 +12,10 @@ placement, the meter); then each held-out photo
   and the preset whose target the fitted meter ranks first against the avatar's features is
   the ``become`` answer.
 
-The mapping's two weights (:data:`analysis.performance.LIVELY` and ``BLEND``) are chosen per
-fold on the *other* folds' photos (the best top-1 of :data:`GRID` on the selection character),
-so no photo's answer depends on a weight picked with its own label. Printed: top-1, the mean of
+The mapping's weights (:data:`analysis.performance.LIVELY`, ``BLEND``, ``SHARPEN``, ``MIX``,
+``TEMPERATURE``) are chosen per fold on the *other* folds' photos (:func:`pick` over
+:data:`GRID` on the selection character), so no photo's answer depends on a weight picked with
+its own label. Printed: top-1, the mean of
 the classes' figures, per class, the confusion, and the weights picked. ``bench/become.py``
 reports the same figures (``buildaface bench --only become``)."""
 
@@ -33,17 +34,23 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 FOLDS = 5
-# (LIVELY, BLEND) candidates, chosen per fold on the other folds
-GRID = tuple((a, b) for b in (1.0, 1.3, 1.6) for a in (0.0, 0.1, 0.2, 0.3))
+# (LIVELY, BLEND, SHARPEN, MIX, TEMPERATURE) candidates (analysis.performance), chosen per fold
+# on the other folds: the placement's probabilities as they are, sharpened, or the meter's
+# scores at a temperature (the last follows a meter that blends in the placement's posterior)
+GRID = (
+    tuple((a, b, 1.0, 1.0, None) for b in (1.0, 1.3, 1.6) for a in (0.0, 0.1, 0.2, 0.3))
+    + tuple((a, 1.0, 2.0, 1.0, None) for a in (0.1, 0.2))
+    + tuple((a, b, 1.0, 1.0, t) for t in (2.0, 4.0) for b in (0.8, 1.0) for a in (0.1, 0.2))
+)
 SELECT_ON = "boy"  # the character the weights are chosen on (the presets' reference)
 # the livelier weights win while their top-1 is within this of the best (the folds' top-1
 # spreads by 1-2 points: half a point is noise, and a child sees blinks and a raised brow)
 TOLERANCE = 0.005
 
 
-def pick(top1: Mapping[tuple[float, float], float], tolerance: float = TOLERANCE):
-    """The weights (LIVELY, BLEND) to use from each candidate's top-1: the largest LIVELY, then
-    the best top-1, among those within ``tolerance`` of the best."""
+def pick(top1: Mapping[tuple, float], tolerance: float = TOLERANCE):
+    """The weights to use (a GRID entry, LIVELY first) from each candidate's top-1: the largest
+    LIVELY, then the best top-1, among those within ``tolerance`` of the best."""
     best = max(top1.values())
     near = [g for g, v in top1.items() if v >= best - tolerance]
     return max(near, key=lambda g: (g[0], top1[g]))
@@ -106,9 +113,9 @@ class Result:
     """Every check of one run, and the weights picked per fold."""
 
     checks: list[Check]
-    picked: list[tuple[float, float]]  # per fold, chosen on the other folds
-    grid: dict  # (LIVELY, BLEND) -> top-1 over every fold (the selection character)
-    picked_all: tuple[float, float]  # the same rule on every fold: the committed constants
+    picked: list[tuple]  # per fold, chosen on the other folds
+    grid: dict  # GRID entry -> top-1 over every fold (the selection character)
+    picked_all: tuple  # the same rule on every fold: what the constants should be
 
     def get(self, what: str, calibrated: bool = False) -> Check:
         return next(c for c in self.checks if c.what == what and c.calibrated == calibrated)
@@ -165,7 +172,7 @@ def check(
     characters: Mapping[str, object],
     poses: Mapping[str, object],
     k: int = FOLDS,
-    grid: Sequence[tuple[float, float]] = GRID,
+    grid: Sequence[tuple] = GRID,
     select_on: str = SELECT_ON,
     keep: Callable | None = None,
 ) -> Result:
@@ -190,7 +197,7 @@ def check(
     select = select_on if select_on in characters else next(iter(characters))
     checks = {(w, c): Check(w, c) for w in ("match", *characters) for c in (False, True)}
     # the selection character's answers for every candidate, per fold: (fold, label, answer)
-    trial: dict[tuple[float, float], list[tuple[int, str, str]]] = {g: [] for g in grid}
+    trial: dict[tuple, list[tuple[int, str, str]]] = {g: [] for g in grid}
     per_fold = []
     for f in range(k):
         train = [i for i in found if fold_of[photos[i].person] != f]
@@ -201,7 +208,7 @@ def check(
         per_fold.append((f, test, model, cal))
         ch, av = characters[select], avatars[select]
         for g in grid:
-            perf = Performance(ch.rig, poses, model, lively=g[0], blend=g[1])
+            perf = Performance(ch.rig, poses, model, *g)
             for i in test:
                 rel = av.relative_joints(solve(ch.rig, perf.pose(desc[i])))
                 answer = model.match(rel, targets[select])[0][0]
@@ -220,7 +227,7 @@ def check(
                 answer = match_answer(model, desc[i], neutral, six)
                 checks[("match", calibrated)].add(label, answer, f)
         for cid, ch in characters.items():
-            perf = Performance(ch.rig, poses, model, lively=g[0], blend=g[1])
+            perf = Performance(ch.rig, poses, model, *g)
             for i in test:
                 label = fit.EMOTION_PRESET[photos[i].emotion]
                 for calibrated in (False, True):
@@ -269,8 +276,9 @@ def summary(result: Result, characters: Sequence[str]) -> dict[str, float | str]
             out[f"become.top1_{tag}.{c}"] = round(result.get(c, calibrated).top1, 4)
     out["become.weights_picked"] = json.dumps(result.picked)
     out["become.weights_all_folds"] = json.dumps(result.picked_all)
-    out["become.grid_top1"] = json.dumps({f"{a},{b}": round(v, 4) for (a, b), v in
-                                          result.grid.items()})  # fmt: skip
+    out["become.grid_top1"] = json.dumps(
+        {",".join(str(x) for x in g): round(v, 4) for g, v in result.grid.items()}
+    )
     return out
 
 

@@ -15,8 +15,9 @@ the scoring's validity check, in one run:
   (the fitted placement's nearest preset) on the same photos and folds, the goal;
   ``become.match_top1_fit_prior``: ``analysis.fit.validity``'s own top-1, run alongside (equal
   to ``match_top1_prior`` while this check fits the folds as analysis.fit does);
-- ``become.weights_picked``: the (LIVELY, BLEND) picked per fold on the other folds,
-  ``become.weights_all_folds`` the committed ones, ``become.grid_top1`` every candidate's top-1.
+- ``become.weights_picked``: the weights (analysis.performance.WEIGHTS) picked per fold on the
+  other folds, ``become.weights_all_folds`` the same rule on all folds (what the committed
+  constants should be), ``become.grid_top1`` every candidate's top-1.
 
 ``python -m bench.become --sheet docs/become_contact_sheet.png`` draws the contact sheet."""
 
@@ -44,7 +45,7 @@ def validity() -> dict:
         return {"become.validity": f"skipped: no labelled photos at {faces_dir()}"}
     import numpy as np
 
-    from analysis.performance import BLEND, LIVELY
+    from analysis.performance import WEIGHTS
     from analysis.performance_fit import check, load_content, summary
     from bench import quick
 
@@ -53,7 +54,7 @@ def validity() -> dict:
     grid = None
     if quick():  # a smoke run: one character, the committed weights, an eighth of the photos
         chars = dict(list(chars.items())[:1])
-        grid = ((LIVELY, BLEND),)
+        grid = (WEIGHTS,)
     result = check(photos, chars, poses, **({"grid": grid} if grid else {}))
     out = summary(result, list(chars))
     out["become.faces_found"] = round(float(np.mean([p.points is not None for p in photos])), 4)

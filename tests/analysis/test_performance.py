@@ -73,10 +73,12 @@ def test_the_mirrored_sneer_is_the_sneer_seen_in_a_mirror(perf):
     assert np.abs(other - sneer).max() > 0.03 * perf.rig.size  # one-sided: it does differ
 
 
-def test_the_weights_are_the_fitted_placement(perf):
-    """Σ_k (p_k(face) − p_k(neutral)) × basis features is what FittedModel.place_descriptor
-    gives: the pose blends the poses the fitted placement says the face shows."""
+def test_the_weights_are_the_fitted_placement(perf, presets):
+    """Unsharpened, Σ_k (p_k(face) − p_k(neutral)) × basis features is what
+    FittedModel.place_descriptor gives: the pose blends the poses the fitted placement says the
+    face shows (sharpened, the same poses lean further towards the likeliest)."""
     model = load_model()
+    perf = Performance(perf.rig, presets, sharpen=1.0)
     from analysis.features import FEATURE_INDEX
 
     for d, neutral, weight in (
@@ -288,15 +290,32 @@ def test_the_check_fits_the_folds_as_the_validity_check_does():
     if not (faces / "labels.csv").exists():
         pytest.skip(f"the labelled photos are not at {faces} (needed for this test)")
     from analysis.fit import load_photos, validity
-    from analysis.performance import BLEND, LIVELY
+    from analysis.performance import WEIGHTS
     from analysis.performance_fit import check
 
     photos = load_photos(faces)[::6]
     chars = {"boy": content.load_character("boy")}
     poses = {n: content.load_preset(n) for n in content.PRESETS}
-    result = check(photos, chars, poses, grid=((LIVELY, BLEND),))
+    result = check(photos, chars, poses, grid=(WEIGHTS,))
     match, pose, v = result.get("match"), result.get("boy"), validity(photos)
     assert match.total == pose.total == v.examples
     assert match.top1 == pytest.approx(v.top1, abs=1e-12)
     assert pose.top1 > 0.4  # chance is 1/6
-    assert result.picked == [(LIVELY, BLEND)] * 5
+    assert result.picked == [WEIGHTS] * 5
+
+
+def test_the_meters_weights_at_a_low_temperature_pose_matchs_answer(presets):
+    """Weights from the fitted meter's scores: cold (temperature 0.01), without the child's own
+    moves, the pose is exactly the preset ``match`` ranks first; the neutral stays the neutral."""
+    rig = content.load_character("boy").rig
+    cold = Performance(rig, presets, lively=0.0, blend=1.0, temperature=0.01)
+    model = cold.model
+    for d in (desc_of(smile_R=0.3, smile_L=0.3), desc_of(brow_R=0.3, brow_L=0.3, mouth_open=0.8)):
+        answer = model.match(model.place_descriptor(d, NEUTRAL, 1.0))[0][0]
+        assert answer != "neutral"
+        joints = solve(rig, cold.pose(d, NEUTRAL, 1.0))
+        assert np.abs(joints - solve(rig, presets[answer])).max() < 1e-6, answer
+    assert np.abs(solve(rig, cold.pose(NEUTRAL, NEUTRAL, 1.0)) - rig.neutral).max() < 1e-9
+    warm = Performance(rig, presets, lively=0.0, blend=1.0, temperature=8.0)
+    dw = warm.score_weights(desc_of(smile_R=0.3, smile_L=0.3), NEUTRAL, 1.0)
+    assert abs(dw.sum()) < 1e-9 and 0 < dw.max() < 1  # warm: a blend, centred
