@@ -414,7 +414,7 @@ def test_novice_careful_lower_lip_u_is_a_clear_smile(leo):
     app, scene = leo
     s0 = _semantic(scene)
     drag(app, canvas_stroke_points(scene, "mouth_upper", "smile"))
-    upper_smile = _corner_lift(_semantic(scene)) - _corner_lift(s0)  # 0.066 on Leo
+    upper_smile = _corner_lift(_semantic(scene)) - _corner_lift(s0)  # 0.065 on Leo
     tap_button(app, scene, "reset")
     lo = _canvas(scene, "mouth_lower")
     drag(app, _u(lo, 0.25, 0.8, x0=0.12, x1=0.88))
@@ -428,7 +428,7 @@ def test_novice_careful_lower_lip_u_is_a_clear_smile(leo):
     assert s1["lip_inner_bottom"][1] < s0["lip_inner_bottom"][1] - 0.03
     tap_button(app, scene, "reset")
     drag(app, _u(lo, 0.1, 1.0, x0=0.02, x1=0.98))
-    full = _opening(_semantic(scene))  # 0.089 on Leo
+    full = _opening(_semantic(scene))  # 0.090 on Leo
     assert careful > 0.04 and careful > 0.5 * full, (careful, full)  # 0.053
 
 
