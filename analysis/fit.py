@@ -47,6 +47,7 @@ class Photo:
     yaw: float = float("nan")
     pitch: float = float("nan")
     roll: float = float("nan")
+    path: str = ""  # the photo's file (its appearance is read from it)
 
 
 def read_labels(data_dir: Path) -> list[dict[str, str]]:
@@ -148,6 +149,7 @@ def load_photos(data_dir: Path, workers: int = 2, cache_dir: Path | None = None)
                 yaw,
                 pitch,
                 roll,
+                str(data_dir / "images" / r["file"]),
             )  # fmt: skip
         )
     return photos
@@ -222,11 +224,19 @@ class Examples:
     photo: np.ndarray
 
 
-def descriptors(photos: Sequence[Photo]) -> np.ndarray:
+def descriptors(photos: Sequence[Photo], appearance: bool = True) -> np.ndarray:
+    """Every photo's human descriptor (N, D) (NaN rows: no face), the appearance read from
+    the photo's file (``appearance``=False: landmarks alone, NaN appearance)."""
     from analysis.fitted import descriptor
+    from analysis.frames import load_image
 
-    return np.array([descriptor(p.points) if p.points is not None else
-                     np.full(len(_descriptor_names()), np.nan) for p in photos])  # fmt: skip
+    def one(p: Photo) -> np.ndarray:
+        if p.points is None:
+            return np.full(len(_descriptor_names()), np.nan)
+        image = load_image(p.path) if appearance and p.path else None
+        return descriptor(p.points, image=image)
+
+    return np.array([one(p) for p in photos])
 
 
 def _descriptor_names():
@@ -352,14 +362,19 @@ def _mirror_label(label: str, names: Sequence[str]) -> str:
     return f"{label}~mirror" if f"{label}~mirror" in names else label
 
 
-LAMBDA = 0.003  # the softmax's L2 penalty (chosen on training folds only: docs/analysis.md)
+LAMBDA = 0.1  # the softmax's L2 penalty (chosen on the person-disjoint folds: docs/analysis.md)
+LANDMARKS_LAMBDA = 0.003  # the same for the landmarks-only placement (fewer inputs, less penalty)
+# the weight of the placement's own emotion posterior in the overall score of an emotion target
+# (FittedModel.own_blend; chosen on the person-disjoint folds: docs/analysis.md)
+OWN_BLEND = 0.5
 
 
 def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAMBDA,
-                  per_area: bool = False) -> dict:  # fmt: skip
+                  per_area: bool = False, landmarks_only: bool = False) -> dict:  # fmt: skip
     """A Placement's parameters fitted on examples: the spread, and a softmax over the basis
-    poses on the whole descriptor (``per_area``: one per area on the area's own descriptor),
-    each photo also mirrored (left and right alike), classes balanced."""
+    poses on the whole descriptor (``per_area``: one per area on the area's own descriptor;
+    ``landmarks_only``: without the appearance entries), each photo also mirrored (left and
+    right alike), classes balanced."""
     from analysis.features import FEATURES
     from analysis.fitted import DESCRIPTOR_INDEX, mirror_descriptor
     from analysis.scoring import AREAS
@@ -374,7 +389,8 @@ def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAM
     z = delta / spread
     from analysis.fitted import DESCRIPTOR
 
-    groups = area_inputs() if per_area else {"face": DESCRIPTOR}
+    whole = tuple(n for n in DESCRIPTOR if not (landmarks_only and n.startswith("hog.")))
+    groups = area_inputs() if per_area else {"face": whole}
     areas = []
     for area, inputs in groups.items():
         cols = [DESCRIPTOR_INDEX[n] for n in inputs]
@@ -383,10 +399,10 @@ def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAM
         weights = fit_softmax(z[:, cols], y, len(names), w, lam)
         areas.append({
             "name": area, "inputs": list(inputs), "features": list(feats), "kind": "softmax",
-            "weights": np.round(weights, 5).tolist(), "basis": np.round(basis[:, fidx], 5).tolist(),
+            "weights": np.round(weights, 4).tolist(), "basis": np.round(basis[:, fidx], 5).tolist(),
             "basis_names": names,
         })  # fmt: skip
-    return {"spread": np.round(spread, 6).tolist(), "areas": areas}
+    return {"spread": [float(f"{v:.5g}") for v in spread], "areas": areas}
 
 
 def place(params: dict, delta: np.ndarray) -> np.ndarray:
@@ -395,15 +411,27 @@ def place(params: dict, delta: np.ndarray) -> np.ndarray:
     return _placement(params).place(delta)
 
 
-def out_of_fold(ex: Examples, presets, k: int = 5, **kw) -> np.ndarray:
-    """Placed features (N, F) of every example by a placement fitted without its person."""
+def posteriors(params: dict, delta: np.ndarray) -> list[dict[str, float]]:
+    """The placement's own emotion posterior of every descriptor delta (N, D)."""
+    from analysis.fitted import _placement
+
+    placement = _placement(params)
+    return [placement.emotions(d) for d in delta]
+
+
+def out_of_fold(ex: Examples, presets, k: int = 5, **kw) -> tuple[np.ndarray, list[dict]]:
+    """Placed features (N, F) and own posteriors (N dicts) of every example by a placement
+    fitted without its person."""
     fold = person_folds(ex.person, k)
     placed = np.zeros((len(ex.label), len(presets[PRESETS[0]])))
+    post: list[dict] = [{}] * len(ex.label)
     for f in range(k):
         tr = fold != f
         params = fit_placement(_subset(ex, tr), presets, **kw)
         placed[~tr] = place(params, ex.delta[~tr])
-    return placed
+        for i, q in zip(np.flatnonzero(~tr), posteriors(params, ex.delta[~tr]), strict=True):
+            post[i] = q
+    return placed, post
 
 
 def _subset(ex: Examples, mask) -> Examples:
@@ -480,7 +508,7 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
     prior = prior_examples(photos, desc, neutral, found)
     calib = calibrated_examples(photos, desc, found)
     log.info("fitting on %d photos (%d calibrated pairs)", len(prior.label), len(calib.label))
-    placed_oof = out_of_fold(prior, presets, k)
+    placed_oof, post_oof = out_of_fold(prior, presets, k)
     prior_placement = fit_placement(prior, presets)
     params = {
         "schema": SCHEMA,
@@ -490,22 +518,27 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
             "people": len({photos[i].person for i in found}),
             "calibrated_pairs": len(calib.label),
         },  # fmt: skip
-        "neutral": np.round(neutral, 6).tolist(),
+        "neutral": [float(f"{v:.5g}") for v in neutral],
         "placements": {
             "prior": prior_placement,
-            "calibrated": fit_placement(calib, presets) if CALIBRATED_OWN_FIT else prior_placement,
+            "calibrated": fit_placement(calib, presets) if CALIBRATED_OWN_FIT else "prior",
+            # for a face without an image (its appearance unknown): the landmarks alone
+            "landmarks": {
+                **fit_placement(prior, presets, LANDMARKS_LAMBDA, landmarks_only=True),
+                "spread": "prior",
+            },
         },
         "calibration_weight": CALIBRATION_WEIGHT,
         "human": fit_human(photos),
-        "scoring": fit_scoring(placed_oof, prior.label, presets),
+        "scoring": {**fit_scoring(placed_oof, prior.label, presets), "own_blend": OWN_BLEND},
         "presets": {n: np.round(v, 5).tolist() for n, v in presets.items()},
         "distribution": {"levels": list(LEVELS), "same": [], "other": []},
         "calm": {"limit": 0.0},
     }
     model = FittedModel(params)
     same, other, calm = [], [], []
-    for p, lab in zip(placed_oof, prior.label, strict=True):
-        for name, s in model.match(p):
+    for p, q, lab in zip(placed_oof, post_oof, prior.label, strict=True):
+        for name, s in model.match(p, emotions=q):
             (same if name == lab else other).append(s.overall)
             if lab == "neutral" and name == "neutral":
                 calm.append(s.overall)
@@ -550,17 +583,19 @@ class Validity:
     fold_auc_surprise: tuple[float, ...]
 
 
-def _scores_against(model, placed: np.ndarray, presets, names) -> np.ndarray:
-    """(N, len(names)) overall scores of placed faces against presets (either side)."""
+def _scores_against(model, placed: np.ndarray, presets, names, post=None) -> np.ndarray:
+    """(N, len(names)) overall scores of placed faces (with their own posteriors ``post``, N
+    dicts) against presets (either side)."""
     sub = {n: presets[n] for n in names}
     out = np.zeros((len(placed), len(names)))
     for i, p in enumerate(placed):
-        ranked = dict(model.match(p, sub))
+        ranked = dict(model.match(p, sub, emotions=None if post is None else post[i]))
         out[i] = [ranked[n].overall for n in names]
     return out
 
 
-def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None):
+def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None,
+              own_blend: float = OWN_BLEND):  # fmt: skip
     """Scores (N, 6) of every held-out example against the six presets, with labels, folds.
 
     Per fold, everything is fitted on the training people only: the human neutral, the
@@ -586,14 +621,16 @@ def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None
                               prior_tr.label if not calibrated else ex_tr.label, presets)  # fmt: skip
         model = FittedModel({
             "schema": SCHEMA, "neutral": neutral.tolist(),
-            "placements": {"prior": placement, "calibrated": placement}, "scoring": scoring,
+            "placements": {"prior": placement, "calibrated": placement},
+            "scoring": {**scoring, "own_blend": own_blend},
             "presets": {n: v.tolist() for n, v in presets.items()},
             "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
             "calm": {"limit": 0},
         })  # fmt: skip
         keep = np.isin(ex_te.label, SIX)
         placed = place(placement, ex_te.delta[keep])
-        all_scores.append(_scores_against(model, placed, presets, SIX))
+        post = posteriors(placement, ex_te.delta[keep])
+        all_scores.append(_scores_against(model, placed, presets, SIX, post))
         all_labels.append(ex_te.label[keep])
         all_folds.append(np.full(int(keep.sum()), f))
         all_photos.append(ex_te.photo[keep])
@@ -605,12 +642,14 @@ def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None
 
 
 def validity(photos: Sequence[Photo], calibrated: bool = False, k: int = 5, blend=None,
-             presets=None) -> Validity:  # fmt: skip
-    """The issue's figures on person-disjoint folds (see ``_held_out``)."""
+             presets=None, own_blend: float = OWN_BLEND, desc=None) -> Validity:  # fmt: skip
+    """The issue's figures on person-disjoint folds (see ``_held_out``); ``desc``: the photos'
+    descriptors when already computed (``descriptors``)."""
     presets = presets or preset_features()
-    desc = descriptors(photos)
+    desc = descriptors(photos) if desc is None else desc
     found = [i for i, p in enumerate(photos) if p.points is not None]
-    scores, labels, folds = _held_out(photos, desc, found, presets, calibrated, k, blend)
+    scores, labels, folds = _held_out(photos, desc, found, presets, calibrated, k, blend,
+                                      own_blend)  # fmt: skip
     pred = np.array(SIX)[np.argmax(scores, axis=1)]
     per_class = {c: float(np.mean(pred[labels == c] == c)) if np.any(labels == c) else float("nan")
                  for c in SIX}  # fmt: skip
@@ -651,7 +690,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     photos = load_photos(args.data, args.workers)
     params = fit_model(photos)
-    args.out.write_text(json.dumps(params, indent=1) + "\n")
+    # compact (one line): the appearance weights are thousands of numbers
+    args.out.write_text(json.dumps(params, separators=(",", ":")) + "\n")
     log.info("wrote %s", args.out)
     return 0
 

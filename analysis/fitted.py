@@ -25,6 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.appearance import APPEARANCE, APPEARANCE_MIRROR, appearance
+from analysis.appearance import SIZE as APPEARANCE_SIZE
+from analysis.blend import blend
 from analysis.features import FEATURE_INDEX, FEATURES, MIRROR, face_frame, raw_features
 from analysis.layouts import SEMANTIC_INDEX
 from analysis.scoring import AREAS, Score, compare_weighted
@@ -35,9 +38,12 @@ log = logging.getLogger(__name__)
 PARAMS_PATH = Path(__file__).with_name("fitted_params.json")
 SCHEMA = "buildaface.fitted-scoring/1"
 
-# The human descriptor: (x, y) of every semantic point in the face frame, then the raw features.
-DESCRIPTOR = tuple(f"{n}.{c}" for n in SEMANTIC_POINTS for c in "xy") + tuple(
-    f"raw.{f}" for f in FEATURES
+# The human descriptor: (x, y) of every semantic point in the face frame, the appearance vector
+# (analysis.appearance; NaN without an image), then the raw features (always last).
+DESCRIPTOR = (
+    tuple(f"{n}.{c}" for n in SEMANTIC_POINTS for c in "xy")
+    + APPEARANCE
+    + tuple(f"raw.{f}" for f in FEATURES)
 )
 DESCRIPTOR_INDEX = {name: i for i, name in enumerate(DESCRIPTOR)}
 _S = len(SEMANTIC_POINTS)
@@ -47,15 +53,24 @@ _PMIRROR = [
     for i, n in enumerate(SEMANTIC_POINTS)
 ]
 DESCRIPTOR_MIRROR = np.array(
-    [2 * _PMIRROR[i // 2] + i % 2 for i in range(2 * _S)] + [2 * _S + m for m in MIRROR]
+    [2 * _PMIRROR[i // 2] + i % 2 for i in range(2 * _S)]
+    + [2 * _S + m for m in APPEARANCE_MIRROR]
+    + [2 * _S + APPEARANCE_SIZE + m for m in MIRROR]
 )
-MIRROR_SIGN = np.array([-1.0 if i % 2 == 0 else 1.0 for i in range(2 * _S)] + [1.0] * len(FEATURES))
+MIRROR_SIGN = np.array(
+    [-1.0 if i % 2 == 0 else 1.0 for i in range(2 * _S)] + [1.0] * (APPEARANCE_SIZE + len(FEATURES))
+)
 
 
-def descriptor(points: np.ndarray, y_down: bool = True) -> np.ndarray:
-    """The human descriptor (D,) of semantic points (S, 2) (image pixels, y down by default)."""
+def descriptor(
+    points: np.ndarray, y_down: bool = True, image: np.ndarray | None = None
+) -> np.ndarray:
+    """The human descriptor (D,) of semantic points (S, 2) (image pixels, y down by default)
+    in ``image`` (grey or BGR, the frame or photo the points come from; None: the appearance
+    entries are NaN and the placement reads the landmarks alone)."""
     q = face_frame(points, y_down)
-    return np.concatenate([q.reshape(-1), raw_features(points, y_down)])
+    look = appearance(image if y_down else None, points)
+    return np.concatenate([q.reshape(-1), look, raw_features(points, y_down)])
 
 
 def mirror_descriptor(d: np.ndarray) -> np.ndarray:
@@ -105,8 +120,22 @@ class Placement:
     def place(self, delta: np.ndarray) -> np.ndarray:
         """Avatar relative features (..., F) of descriptor deltas (..., D). Centred: a face
         exactly at its neutral (delta 0) is placed exactly at the avatar's neutral (0)."""
-        z = np.asarray(delta, dtype=np.float64) / self.spread
+        # an entry that is unknown (NaN: no image for the appearance) counts as "as neutral"
+        z = np.nan_to_num(np.asarray(delta, dtype=np.float64) / self.spread, nan=0.0)
         return self._place(z) - self._place(np.zeros(z.shape[-1]))
+
+    def emotions(self, delta: np.ndarray) -> dict[str, float]:
+        """The placement's own posterior over the preset emotions (name -> probability) of one
+        descriptor delta (D,): its softmax over basis poses, a pose and its mirror image summed
+        (several softmax areas: their mean)."""
+        z = np.nan_to_num(np.asarray(delta, dtype=np.float64) / self.spread, nan=0.0)
+        out: dict[str, float] = {}
+        areas = [a for a in self.areas if a.kind == "softmax" and a.basis_names]
+        for area in areas:
+            for name, p in zip(area.basis_names, area.probabilities(z), strict=True):
+                base = name.split("~")[0]
+                out[base] = out.get(base, 0.0) + float(p) / len(areas)
+        return out
 
     def _place(self, z: np.ndarray) -> np.ndarray:
         out = np.zeros(z.shape[:-1] + (len(FEATURES),))
@@ -115,17 +144,19 @@ class Placement:
         return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CalmCheck:
     """Is a "calm" face close enough to the fitted human neutral? ``score`` 0-100 against the
     neutral pose (the same meter as everywhere), ``limit`` the fitted lowest acceptable score,
-    ``area`` the area furthest from calm (for a kind "relax your mouth"), ``hint`` its text."""
+    ``area`` the area furthest from calm (for a kind "relax your mouth"), ``hint`` its text,
+    ``placed`` the face's avatar features (F,)."""
 
     ok: bool
     score: float
     limit: float
     area: str | None
     hint: str | None
+    placed: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -160,7 +191,7 @@ class FittedModel:
             )
         self.params = params
         self.neutral = np.asarray(params["neutral"], dtype=np.float64)
-        self.placements = {kind: _placement(p) for kind, p in params["placements"].items()}
+        self.placements = _placements(params["placements"])
         s = params["scoring"]
         self.feature_weights = np.array([s["feature_weights"][f] for f in FEATURES])
         self.area_weights = dict(s["area_weights"])
@@ -175,6 +206,9 @@ class FittedModel:
         self.validity = params.get("validity", {})
         # a person's calm face is shrunk towards the fitted human neutral by this weight
         self.calibration_weight = float(params.get("calibration_weight", 1.0))
+        # the weight of the placement's own emotion posterior in the overall score of a target
+        # that shows an emotion (analysis.blend; 0: geometry alone)
+        self.own_blend = float(s.get("own_blend", 0.0))
 
     @classmethod
     def from_params(cls, params: Mapping) -> FittedModel:
@@ -188,55 +222,115 @@ class FittedModel:
         ``weight``: how much that neutral counts against the fitted one: 1 for a webcam
         calibration (many frames of this very session); by default the fitted
         ``calibration_weight`` for one calm photo taken another time (a noisy estimate)."""
+        placement, delta = self._delta(d, neutral, weight)
+        return placement.place(delta)
+
+    def _delta(self, d, neutral, weight) -> tuple[Placement, np.ndarray]:
+        """The placement for a descriptor (D,) and its delta from the neutral (see
+        ``place_descriptor``): the landmarks-only one when the appearance is unknown (NaN: no
+        image for the face or for its neutral)."""
         d = np.asarray(d, dtype=np.float64)
         if neutral is None:
-            return self.placements["prior"].place(d - self.neutral)
-        w = self.calibration_weight if weight is None else float(weight)
-        own = w * np.asarray(neutral, dtype=np.float64) + (1.0 - w) * self.neutral
-        return self.placements["calibrated"].place(d - own)
+            kind, delta = "prior", d - self.neutral
+        else:
+            w = self.calibration_weight if weight is None else float(weight)
+            own = w * np.asarray(neutral, dtype=np.float64) + (1.0 - w) * self.neutral
+            kind, delta = "calibrated", d - own
+        if "landmarks" in self.placements and np.isnan(delta[..., _APPEARANCE_SLICE]).any():
+            kind = "landmarks"
+        return self.placements[kind], delta
+
+    def emotions_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None,
+                            weight: float | None = None) -> dict[str, float]:  # fmt: skip
+        """The placement's own posterior over the preset emotions of a descriptor (D,), with
+        the same neutral and weight as ``place_descriptor``."""
+        placement, delta = self._delta(d, neutral, weight)
+        return placement.emotions(delta)
 
     def place(self, points: np.ndarray, neutral: np.ndarray | None = None,
-              y_down: bool = True, weight: float | None = None) -> np.ndarray:  # fmt: skip
-        """Avatar relative features (F,) of a face's semantic points (S, 2) (image pixels)."""
-        return self.place_descriptor(descriptor(points, y_down), neutral, weight)
+              y_down: bool = True, weight: float | None = None,
+              image: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+        """Avatar relative features (F,) of a face's semantic points (S, 2) (image pixels) in
+        ``image`` (the frame or photo they come from; None: landmarks alone)."""
+        return self.place_descriptor(descriptor(points, y_down, image), neutral, weight)
 
     # --- scoring --------------------------------------------------------------------------
-    def score(self, placed: np.ndarray, target: np.ndarray, mirrored: bool = False) -> Score:
+    def score(self, placed: np.ndarray, target: np.ndarray, mirrored: bool = False,
+              emotions: Mapping[str, float] | None = None,
+              emotion: str | None = None) -> Score:  # fmt: skip
         """The meter: a placed face (F,) against a target's relative features (F,), with
-        the fitted per-feature weights and scale (analysis.scoring.compare_weighted)."""
-        return compare_weighted(
+        the fitted per-feature weights and scale (analysis.scoring.compare_weighted). When the
+        target shows an ``emotion`` and the face's own posterior ``emotions`` is given
+        (``emotions_descriptor``), the overall blends in the probability of that emotion at
+        ``own_blend`` (analysis.blend); the areas and the hint stay the geometry's."""
+        geometry = compare_weighted(
             placed, target, mirrored, self.feature_weights, self.area_weights,
             self.half_score, self.active_base,
         )  # fmt: skip
+        return blend(geometry, emotion, emotions, self.own_blend)
 
     def match(self, placed: np.ndarray, presets: Mapping[str, np.ndarray] | None = None,
-              mirrored: bool = False) -> list[tuple[str, Score]]:  # fmt: skip
+              mirrored: bool = False,
+              emotions: Mapping[str, float] | None = None) -> list[tuple[str, Score]]:  # fmt: skip
         """Presets (name -> relative features (F,); the fitted ones by default) ranked by the
-        meter, best first. A one-sided preset also counts in its mirror image (a sneer on the
-        other side is the same expression)."""
+        meter, best first (each preset's name is its emotion, for ``emotions``: the face's own
+        posterior). A one-sided preset also counts in its mirror image (a sneer on the other
+        side is the same expression)."""
         presets = self.presets if presets is None else presets
         ranked = []
         for name, rel in presets.items():
             rel = np.asarray(rel, dtype=np.float64)
-            best = self.score(placed, rel, mirrored)
+            best = self.score(placed, rel, mirrored, emotions, name)
             flipped = rel[list(MIRROR)]
             if not np.allclose(flipped, rel):
-                best = max(best, self.score(placed, flipped, mirrored), key=lambda s: s.overall)
+                other = self.score(placed, flipped, mirrored, emotions, name)
+                best = max(best, other, key=lambda s: s.overall)
             ranked.append((name, best))
         return sorted(ranked, key=lambda item: -item[1].overall)
 
-    def calm_check(self, points: np.ndarray, y_down: bool = True) -> CalmCheck:
-        """Is this face (semantic points (S, 2)) calm enough to be the child's neutral? It
-        must be placed nearest the neutral preset and score at least the fitted ``calm_limit``
-        against it (90 % of real neutral photos do); otherwise ``area`` and ``hint`` say what
-        is furthest from calm."""
-        placed = self.place(points, None, y_down)
-        ranked = self.match(placed)
-        s = self.score(placed, self.presets.get("neutral", np.zeros(len(FEATURES))))
+    def calm_check(self, points: np.ndarray, y_down: bool = True,
+                   image: np.ndarray | None = None) -> CalmCheck:  # fmt: skip
+        """Is this face (semantic points (S, 2), in ``image`` when given) calm enough to be
+        the child's neutral? See ``calm_check_descriptor``."""
+        return self.calm_check_descriptor(descriptor(points, y_down, image))
+
+    def calm_check_descriptor(self, d: np.ndarray) -> CalmCheck:
+        """Is the face of descriptor (D,) calm enough to be the child's neutral? It must be
+        placed nearest the neutral preset and score at least the fitted ``calm_limit`` against
+        it (90 % of real neutral photos do); otherwise ``area`` and ``hint`` say what is
+        furthest from calm."""
+        d = np.asarray(d, dtype=np.float64)
+        placed = self.place_descriptor(d)
+        own = self.emotions_descriptor(d)
+        ranked = self.match(placed, emotions=own)
+        s = self.score(placed, self.presets.get("neutral", np.zeros(len(FEATURES))),
+                       emotions=own, emotion="neutral")  # fmt: skip
         ok = ranked[0][0] == "neutral" and s.overall >= self.calm_limit
         worst = min(s.areas, key=s.areas.get)
         return CalmCheck(ok, s.overall, self.calm_limit, None if ok else worst,
-                         None if ok or s.hint is None else s.hint.text)  # fmt: skip
+                         None if ok or s.hint is None else s.hint.text, placed)  # fmt: skip
+
+
+_APPEARANCE_SLICE = slice(2 * _S, 2 * _S + APPEARANCE_SIZE)
+
+
+def _placements(params: Mapping) -> dict[str, Placement]:
+    """Every placement of the parameter file by kind. A kind whose value is another kind's
+    name is that placement ("calibrated": "prior"); a placement whose ``spread`` is a kind's
+    name shares that one's spread (the file stays small)."""
+    raw = dict(params)
+    out: dict[str, Placement] = {}
+    for kind, p in raw.items():
+        if isinstance(p, str):
+            continue
+        spread = p["spread"]
+        if isinstance(spread, str):
+            spread = raw[spread]["spread"]
+        out[kind] = _placement({**p, "spread": spread})
+    for kind, p in raw.items():
+        if isinstance(p, str):
+            out[kind] = out[p]
+    return out
 
 
 def _placement(p: Mapping) -> Placement:

@@ -85,6 +85,8 @@ class FrameResult:
     score: Score | None = None
     calibration: float | None = None
     descriptor: np.ndarray | None = None  # the human descriptor (D,) (analysis.fitted)
+    # the fitted placement's own posterior over the preset emotions (analysis.fitted), or None
+    posterior: dict[str, float] | None = None
 
     @property
     def landmarks(self) -> np.ndarray | None:
@@ -112,6 +114,8 @@ class FrameResult:
             out["relative"] = as_dict(self.relative)
         if self.emotions is not None:
             out["emotions"] = {k: round(v, 4) for k, v in self.emotions.items()}
+        if self.posterior is not None:
+            out["posterior"] = {k: round(v, 4) for k, v in self.posterior.items()}
         if self.score is not None:
             out["score"] = self.score.as_dict()
         return out
@@ -231,7 +235,7 @@ class Analyzer:
             return FrameResult(Gate.UNCLEAR, t, face, calibration=self._progress())
         h, w = grey.shape[:2]
         pose = head_pose(face.points, w, h)
-        desc = descriptor(face.points)
+        desc = descriptor(face.points, image=grey)
         if self.smoothing:
             desc = self._feature_filter(desc, t)
             if all(np.isfinite((pose.yaw, pose.pitch, pose.roll))):
@@ -252,22 +256,24 @@ class Analyzer:
             calibrated = self.neutral.source != "prior" and self.neutral.descriptor is not None
             # a webcam calibration is this session's own calm face: it counts fully
             weight = 1.0 if self.neutral.source == "calibrated" else None
-            relative = self.model.place_descriptor(
-                desc, self.neutral.descriptor if calibrated else None, weight
-            )
+            own = self.neutral.descriptor if calibrated else None
+            relative = self.model.place_descriptor(desc, own, weight)
+            posterior = self.model.emotions_descriptor(desc, own, weight)
         else:
             relative = self.neutral.relative(raw)
+            posterior = None
         score = None
         if self.target is not None and self._calibration is None:
             if self.model is not None:
-                score = self.model.score(relative, self.target.relative, self.mirrored)
+                score = self.model.score(relative, self.target.relative, self.mirrored,
+                                         posterior, getattr(self.target, "emotion", None))  # fmt: skip
             else:
                 score = compare(relative, self.target.relative, self.mirrored)
             if emotions is not None:
                 score = blend(score, getattr(self.target, "emotion", None),
                               self._emotion_probabilities(emotions), self.blend_weight)  # fmt: skip
         return FrameResult(Gate.OK, t, face, pose, raw, relative, emotions, score, self._progress(),
-                           desc)  # fmt: skip
+                           desc, posterior)  # fmt: skip
 
     def _clear(self, face: Face) -> bool:
         """False when the layout lacks semantic points or a heatmap model's confidence is below

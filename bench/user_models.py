@@ -111,7 +111,8 @@ def measure_photos(classifier, limit: int | None = None):
             continue
         box = boxes[pick_face(boxes, grey.shape[1], grey.shape[0])]
         try:
-            placed = fitted.place(semantic_points(lm.landmarks(big, grey, box), "ibug68"))
+            pts = semantic_points(lm.landmarks(big, grey, box), "ibug68")
+            placed = fitted.place(pts, image=grey)
         except ValueError:
             continue
         if not np.all(np.isfinite(placed)):

@@ -34,7 +34,7 @@ def faces_dir() -> Path:
 
 
 def figures(photos, blend=None, k: int = 5) -> dict[str, float | str]:
-    from analysis.fit import SIX, preset_features, validity
+    from analysis.fit import SIX, descriptors, preset_features, validity
 
     out: dict[str, float | str] = {}
     found = [p.found_by is not None for p in photos]
@@ -44,8 +44,9 @@ def figures(photos, blend=None, k: int = 5) -> dict[str, float | str]:
         float(np.mean([p.found_by == "plain" for p in photos])), 4
     )
     presets = preset_features()
+    desc = descriptors(photos)
     for kind in ("prior", "calibrated"):
-        v = validity(photos, kind == "calibrated", k, blend, presets)
+        v = validity(photos, kind == "calibrated", k, blend, presets, desc=desc)
         pre = f"validity.{kind}."
         out[pre + "examples"] = float(v.examples)
         out[pre + "top1"] = round(v.top1, 4)

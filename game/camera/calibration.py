@@ -94,17 +94,12 @@ def judge_calm(raw: np.ndarray, descriptor: np.ndarray | None = None, model=None
     Without a fitted model (or a descriptor): :data:`CALM_RULES` on ``raw`` (F,)."""
     model = fitted_model() if model is None else model
     if model is not None and descriptor is not None:
-        from analysis.features import FEATURES
-
-        # analysis.fitted.FittedModel.calm_check's rule, on the calm frames' median descriptor
-        placed = model.place_descriptor(np.asarray(descriptor, np.float64), None)
-        nearest = model.match(placed)[0][0]
-        score = model.score(placed, model.presets.get("neutral", np.zeros(len(FEATURES))))
-        worst = min(score.areas, key=score.areas.get)
-        distance = (100.0 - score.overall) / max(100.0 - model.calm_limit, 1e-6)
-        if nearest == "neutral" and score.overall >= model.calm_limit:
+        check = model.calm_check_descriptor(np.asarray(descriptor, np.float64))
+        distance = (100.0 - check.score) / max(100.0 - check.limit, 1e-6)
+        if check.ok:
             return CalmVerdict(True, None, float(distance))
-        return CalmVerdict(False, _reason(placed, worst), float(max(distance, 1.0)))
+        worst = check.area or "face"
+        return CalmVerdict(False, _reason(check.placed, worst), float(max(distance, 1.0)))
     from analysis.features import FEATURE_INDEX, Neutral
 
     prior = Neutral.prior()

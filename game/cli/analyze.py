@@ -342,7 +342,7 @@ def run_match(args: argparse.Namespace) -> int:
     model = _default_model()
     if model is not None:  # the fitted meter; a one-sided preset counts on either side
         rels = {name: t.relative for name, t in targets.items()}
-        scores = dict(model.match(result.relative, rels, args.mirrored))
+        scores = dict(model.match(result.relative, rels, args.mirrored, result.posterior))
     else:
         scores = {
             n: compare(result.relative, t.relative, args.mirrored) for n, t in targets.items()

@@ -65,7 +65,9 @@ def test_the_descriptor_of_a_mirrored_face_is_the_mirrored_descriptor():
     swap = [names.index(n[:-1] + ("L" if n.endswith("R") else "R")) if n[-2:] in ("_R", "_L")
             else i for i, n in enumerate(names)]  # fmt: skip
     flipped = flipped[swap]
-    assert np.allclose(descriptor(flipped), mirror_descriptor(descriptor(pts)), atol=1e-9)
+    # without an image the appearance entries are unknown (NaN) on both sides
+    assert np.allclose(descriptor(flipped), mirror_descriptor(descriptor(pts)), atol=1e-9,
+                       equal_nan=True)  # fmt: skip
     assert len(descriptor(pts)) == len(DESCRIPTOR)
 
 
@@ -123,9 +125,14 @@ def test_the_score_distribution_gives_thresholds_it_can_invert(model):
 
 
 def test_calm_check_accepts_a_calm_face_and_refuses_a_broad_smile(model):
-    assert model.calm_check(image_points()).ok
-    grin = model.calm_check(image_points(wider=0.2, smile_R=0.15, smile_L=0.15, mouth_open=0.2))
-    assert not grin.ok and grin.area == "mouth" and grin.hint
+    # the fitted human neutral itself (landmarks and appearance) is calm
+    assert model.calm_check_descriptor(model.neutral).ok
+    # the same face with a broad grin (its landmarks moved; the appearance of a grin unknown)
+    calm, grin = image_points(), image_points(wider=0.2, smile_R=0.15, smile_L=0.15, mouth_open=0.2)
+    d = model.neutral + (descriptor(grin) - descriptor(calm))
+    check = model.calm_check_descriptor(d)
+    assert not check.ok and check.area == "mouth" and check.hint
+    assert check.score < check.limit < model.calm_check_descriptor(model.neutral).score
 
 
 def test_the_parameter_file_is_small_and_says_what_it_was_fitted_on(model):
