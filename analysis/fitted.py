@@ -261,13 +261,16 @@ class FittedModel:
         """The meter: a placed face (F,) against a target's relative features (F,), with
         the fitted per-feature weights and scale (analysis.scoring.compare_weighted). When the
         target shows an ``emotion`` and the face's own posterior ``emotions`` is given
-        (``emotions_descriptor``), the overall blends in the probability of that emotion at
-        ``own_blend`` (analysis.blend); the areas and the hint stay the geometry's."""
+        (``emotions_descriptor``), the overall blends in how clearly the face shows that
+        emotion rather than a calm face (``against_calm``) at ``own_blend`` (analysis.blend);
+        the areas and the hint stay the geometry's."""
         geometry = compare_weighted(
             placed, target, mirrored, self.feature_weights, self.area_weights,
             self.half_score, self.active_base,
         )  # fmt: skip
-        return blend(geometry, emotion, emotions, self.own_blend)
+        if not emotions or not emotion or emotion not in emotions:
+            return geometry
+        return blend(geometry, emotion, {emotion: against_calm(emotions, emotion)}, self.own_blend)
 
     def match(self, placed: np.ndarray, presets: Mapping[str, np.ndarray] | None = None,
               mirrored: bool = False,
@@ -331,6 +334,20 @@ def _placements(params: Mapping) -> dict[str, Placement]:
         if isinstance(p, str):
             out[kind] = out[p]
     return out
+
+
+def against_calm(posterior: Mapping[str, float], emotion: str) -> float:
+    """How clearly a face with this emotion ``posterior`` shows ``emotion`` rather than a calm
+    face: p(emotion) / (p(emotion) + p(neutral)); for "neutral" itself, how clearly it is calm
+    rather than its likeliest expression: p(neutral) / (p(neutral) + max p(other)). Other
+    emotions do not dilute it (a broad smile that the model finds a little surprised is still
+    a clear smile), which is what a child making a face against a calm one needs to hear."""
+    p = float(posterior.get(emotion, 0.0))
+    if emotion == "neutral":
+        other = max((v for k, v in posterior.items() if k != "neutral"), default=0.0)
+    else:
+        other = float(posterior.get("neutral", 0.0))
+    return p / (p + other) if p + other > 1e-12 else 0.5
 
 
 def _placement(p: Mapping) -> Placement:
