@@ -77,24 +77,25 @@ def aligned_face(grey: np.ndarray, points: np.ndarray) -> np.ndarray | None:
     grey = np.asarray(grey)
     if grey.ndim == 3:
         grey = cv2.cvtColor(grey, cv2.COLOR_BGR2GRAY)
-    if scale < 0.5:
-        # shrinking: low-pass the region around the face first (a Gaussian, which keeps the
-        # result exactly left-right symmetric, unlike resampling on a pixel grid)
-        half = 3.0 * iod
-        mid = 0.5 * (er + el)
-        x0, y0 = (max(int(v - half), 0) for v in mid)
-        x1 = min(int(mid[0] + half) + 2, grey.shape[1])
-        y1 = min(int(mid[1] + half) + 2, grey.shape[0])
-        if x1 - x0 < 2 or y1 - y0 < 2:
-            return None
-        roi = cv2.GaussianBlur(grey[y0:y1, x0:x1], (0, 0), 0.45 / scale,
-                               borderType=cv2.BORDER_REPLICATE)  # fmt: skip
-        shift = np.array([x0, y0], dtype=np.float64)
-        er, el, grey = er - shift, el - shift, roi
-    angle = np.arctan2(dst_d[1], dst_d[0]) - np.arctan2(*(el - er)[::-1])
+    angle = np.arctan2(dst_d[1], dst_d[0]) - np.arctan2(src_d[1], src_d[0])
     c, s = scale * np.cos(angle), scale * np.sin(angle)
     m = np.array([[c, -s, 0.0], [s, c, 0.0]])
     m[:, 2] = np.asarray(EYE_R) - m[:, :2] @ er
+    if scale < 0.5:
+        # shrinking: low-pass first (a Gaussian keeps the result exactly left-right symmetric,
+        # unlike resampling on a pixel grid), only where the window samples, plus the kernel
+        sigma = 0.45 / scale
+        inv = cv2.invertAffineTransform(m)
+        w, h = WINDOW
+        corners = np.array([[0, 0, 1], [w, 0, 1], [0, h, 1], [w, h, 1]], dtype=np.float64) @ inv.T
+        margin = int(np.ceil(3.0 * sigma)) + 2
+        x0, y0 = (max(int(np.floor(v)) - margin, 0) for v in corners.min(axis=0))
+        x1 = min(int(np.ceil(corners[:, 0].max())) + margin, grey.shape[1])
+        y1 = min(int(np.ceil(corners[:, 1].max())) + margin, grey.shape[0])
+        if x1 - x0 < 2 or y1 - y0 < 2:
+            return None
+        grey = cv2.GaussianBlur(grey[y0:y1, x0:x1], (0, 0), sigma, borderType=cv2.BORDER_REPLICATE)
+        m[:, 2] += m[:, :2] @ np.array([x0, y0], dtype=np.float64)
     return cv2.warpAffine(grey, m, WINDOW, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 

@@ -256,10 +256,15 @@ def prior_examples(photos, desc, neutral, index) -> Examples:
 
 
 def calibrated_examples(photos, desc, index, every_pair: bool = True, population=None,
-                        weight: float = 1.0) -> Examples:  # fmt: skip
+                        weight: float = 1.0, calm=None) -> Examples:  # fmt: skip
     """Each photo with a *different* neutral photo of the same person (all of them when
     ``every_pair``, else the first by file name): pairs of two neutral photos are the negatives.
-    The neutral is ``weight`` x that photo + (1 - weight) x ``population`` (a shrunk estimate)."""
+    The neutral is ``weight`` x that photo + (1 - weight) x ``population`` (a shrunk estimate;
+    analysis.fitted.own_neutral). ``calm``: photo index -> bool, the game's calm-face check;
+    a neutral photo it refuses is not used (the population's neutral is, as in the game when
+    a grown-up skips the calm face)."""
+    from analysis.fitted import own_neutral
+
     index = [i for i in index if photos[i].points is not None]
     neutrals: dict[str, list[int]] = {}
     for i in sorted(index, key=lambda i: photos[i].file):
@@ -269,7 +274,12 @@ def calibrated_examples(photos, desc, index, every_pair: bool = True, population
     for i in index:
         others = [j for j in neutrals.get(photos[i].person, []) if j != i]
         for j in others if every_pair else others[:1]:
-            own = desc[j] if population is None else weight * desc[j] + (1 - weight) * population
+            if population is None:
+                own = desc[j]
+            elif calm is not None and not calm(j):
+                own = population
+            else:
+                own = own_neutral(population, desc[j], weight)
             rows.append(desc[i] - own)
             labels.append(EMOTION_PRESET[photos[i].emotion])
             persons.append(photos[i].person)
@@ -301,6 +311,8 @@ CALIBRATED_OWN_FIT = False
 # one calm photo is a noisy estimate of a person's neutral: it is shrunk towards the fitted
 # human neutral by this weight (1: the photo alone)
 CALIBRATION_WEIGHT = 0.5
+# the calibrated validity uses a calm photo only when the game's calm-face check accepts it
+CALM_CHECK = True
 BALANCE = 0.5  # class weights ~ count ** -BALANCE (1: every class alike, 0: as the photos come)
 
 
@@ -533,6 +545,7 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
         "scoring": {**fit_scoring(placed_oof, prior.label, presets), "own_blend": OWN_BLEND},
         "presets": {n: np.round(v, 5).tolist() for n, v in presets.items()},
         "distribution": {"levels": list(LEVELS), "same": [], "other": []},
+        "geometry_distribution": {"levels": list(LEVELS), "same": [], "other": []},
         "calm": {"limit": 0.0},
     }
     model = FittedModel(params)
@@ -544,6 +557,14 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
                 calm.append(s.overall)
     params["distribution"]["same"] = [round(float(np.quantile(same, q)), 2) for q in LEVELS]
     params["distribution"]["other"] = [round(float(np.quantile(other, q)), 2) for q in LEVELS]
+    g_same, g_other = [], []
+    for p, lab in zip(placed_oof, prior.label, strict=True):
+        for name, s in model.match(p):  # the geometry alone (no posterior)
+            (g_same if name == lab else g_other).append(s.overall)
+    params["geometry_distribution"]["same"] = [round(float(np.quantile(g_same, q)), 2)
+                                               for q in LEVELS]  # fmt: skip
+    params["geometry_distribution"]["other"] = [round(float(np.quantile(g_other, q)), 2)
+                                                for q in LEVELS]  # fmt: skip
     params["calm"]["limit"] = round(float(np.quantile(calm, 0.1)), 2)
     return params
 
@@ -612,10 +633,9 @@ def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None
         neutral = np.median(desc[[i for i in train if photos[i].emotion == "neutral"]], axis=0)
         prior_tr = prior_examples(photos, desc, neutral, train)
         if calibrated:
-            ex_te = calibrated_examples(photos, desc, test, False, neutral, CALIBRATION_WEIGHT)
             ex_tr = calibrated_examples(photos, desc, train) if CALIBRATED_OWN_FIT else prior_tr
         else:
-            ex_tr, ex_te = prior_tr, prior_examples(photos, desc, neutral, test)
+            ex_tr = prior_tr
         placement = fit_placement(ex_tr, presets)
         scoring = fit_scoring(place(placement, prior_tr.delta if not calibrated else ex_tr.delta),
                               prior_tr.label if not calibrated else ex_tr.label, presets)  # fmt: skip
@@ -627,6 +647,14 @@ def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None
             "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
             "calm": {"limit": 0},
         })  # fmt: skip
+        if calibrated:
+            # the game's calm-face check, its limit from the training people's neutral photos
+            model.calm_limit = _calm_limit(model, prior_tr)
+            calm = (lambda j, m=model: m.calm_check_descriptor(desc[j]).ok) if CALM_CHECK else None
+            ex_te = calibrated_examples(photos, desc, test, False, neutral, CALIBRATION_WEIGHT,
+                                        calm)  # fmt: skip
+        else:
+            ex_te = prior_examples(photos, desc, neutral, test)
         keep = np.isin(ex_te.label, SIX)
         placed = place(placement, ex_te.delta[keep])
         post = posteriors(placement, ex_te.delta[keep])
@@ -639,6 +667,18 @@ def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None
     if blend is not None:
         scores = blend(src, labels, scores, folds)
     return scores, labels, folds
+
+
+def _calm_limit(model, ex: Examples) -> float:
+    """The calm check's limit: 90 % of these examples' neutral photos score at least it
+    against the neutral preset (in sample: the fold's training people)."""
+    calm = ex.label == "neutral"
+    placed = model.placements["prior"].place(ex.delta[calm])
+    post = [model.placements["prior"].emotions(d) for d in ex.delta[calm]]
+    neutral = model.presets["neutral"]
+    s = [model.score(p, neutral, emotions=q, emotion="neutral").overall
+         for p, q in zip(placed, post, strict=True)]  # fmt: skip
+    return float(np.quantile(s, 0.1))
 
 
 def validity(photos: Sequence[Photo], calibrated: bool = False, k: int = 5, blend=None,

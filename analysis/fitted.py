@@ -201,6 +201,11 @@ class FittedModel:
         self.distribution = ScoreDistribution(
             tuple(d["levels"]), tuple(d["same"]), tuple(d["other"])
         )
+        # the same for the geometry alone (a pose against a photo: Mimic, no posterior blended)
+        g = params.get("geometry_distribution", d)
+        self.geometry_distribution = ScoreDistribution(
+            tuple(g["levels"]), tuple(g["same"]), tuple(g["other"])
+        )
         self.calm_limit = float(params["calm"]["limit"])
         self.presets = {k: np.asarray(v, dtype=np.float64) for k, v in params["presets"].items()}
         self.validity = params.get("validity", {})
@@ -216,16 +221,21 @@ class FittedModel:
 
     # --- placing a face -------------------------------------------------------------------
     def place_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None,
-                         weight: float | None = None) -> np.ndarray:  # fmt: skip
+                         weight: float | None = None,
+                         look_weight: float = 0.0) -> np.ndarray:  # fmt: skip
         """Avatar relative features (F,) of a human descriptor (D,) (or (N, D) -> (N, F));
         ``neutral`` the person's own neutral descriptor, or None for the fitted human neutral.
         ``weight``: how much that neutral counts against the fitted one: 1 for a webcam
         calibration (many frames of this very session); by default the fitted
-        ``calibration_weight`` for one calm photo taken another time (a noisy estimate)."""
-        placement, delta = self._delta(d, neutral, weight)
+        ``calibration_weight`` for one calm photo taken another time (a noisy estimate).
+        ``look_weight``: how much the neutral's appearance counts (``own_neutral``): 0 for a
+        photo taken another time (measured), 1 for a webcam calibration of this session."""
+        placement, delta = self.placement_for(d, neutral, weight, look_weight)
         return placement.place(delta)
 
-    def _delta(self, d, neutral, weight) -> tuple[Placement, np.ndarray]:
+    def placement_for(self, d: np.ndarray, neutral: np.ndarray | None = None,
+                      weight: float | None = None,
+                      look_weight: float = 0.0) -> tuple[Placement, np.ndarray]:  # fmt: skip
         """The placement for a descriptor (D,) and its delta from the neutral (see
         ``place_descriptor``): the landmarks-only one when the appearance is unknown (NaN: no
         image for the face or for its neutral)."""
@@ -234,17 +244,17 @@ class FittedModel:
             kind, delta = "prior", d - self.neutral
         else:
             w = self.calibration_weight if weight is None else float(weight)
-            own = w * np.asarray(neutral, dtype=np.float64) + (1.0 - w) * self.neutral
-            kind, delta = "calibrated", d - own
+            kind, delta = "calibrated", d - own_neutral(self.neutral, neutral, w, look_weight)
         if "landmarks" in self.placements and np.isnan(delta[..., _APPEARANCE_SLICE]).any():
             kind = "landmarks"
         return self.placements[kind], delta
 
     def emotions_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None,
-                            weight: float | None = None) -> dict[str, float]:  # fmt: skip
+                            weight: float | None = None,
+                            look_weight: float = 0.0) -> dict[str, float]:  # fmt: skip
         """The placement's own posterior over the preset emotions of a descriptor (D,), with
-        the same neutral and weight as ``place_descriptor``."""
-        placement, delta = self._delta(d, neutral, weight)
+        the same neutral and weights as ``place_descriptor``."""
+        placement, delta = self.placement_for(d, neutral, weight, look_weight)
         return placement.emotions(delta)
 
     def place(self, points: np.ndarray, neutral: np.ndarray | None = None,
@@ -333,6 +343,22 @@ def _placements(params: Mapping) -> dict[str, Placement]:
     for kind, p in raw.items():
         if isinstance(p, str):
             out[kind] = out[p]
+    return out
+
+
+def own_neutral(population: np.ndarray, neutral: np.ndarray, weight: float,
+                look_weight: float = 0.0) -> np.ndarray:  # fmt: skip
+    """A person's neutral descriptor (D,): their calm face's ``neutral`` (D,) counted at
+    ``weight`` against the fitted ``population`` neutral for the landmarks and the raw
+    features, and at ``look_weight`` for the appearance. A calm photo taken another time has
+    another light and camera: on real photo pairs counting its look made the placement worse
+    (docs/analysis.md), so it counts 0; a webcam calibration of this very session counts 1
+    (the look of the calm face is then the child's and the room's, not an expression)."""
+    pop = np.asarray(population, dtype=np.float64)
+    own = np.asarray(neutral, dtype=np.float64)
+    out = weight * own + (1.0 - weight) * pop
+    look = _APPEARANCE_SLICE
+    out[..., look] = look_weight * own[..., look] + (1.0 - look_weight) * pop[..., look]
     return out
 
 

@@ -23,8 +23,9 @@ PRESET_EMOTION = {
 EMOTION_PRESET = {v: k for k, v in PRESET_EMOTION.items()}
 
 
-def match_threshold(app) -> float:
-    """The therapist's difficulty in a session, else the fitted match (game.camera.match)."""
+def match_threshold(app, geometry: bool = False) -> float:
+    """The therapist's difficulty in a session, else the fitted match (game.camera.match;
+    ``geometry``: of the geometry alone, Mimic's meter)."""
     from game.camera.match import default_match
 
     runner = therapist_session(app)
@@ -33,7 +34,7 @@ def match_threshold(app) -> float:
             return float(runner.config.difficulty)
         except (AttributeError, TypeError, ValueError):
             pass
-    return default_match()
+    return default_match(geometry)
 
 
 def therapist_session(app):

@@ -50,34 +50,38 @@ def fitted_model():
         return None
 
 
-def score_distribution():
-    """The fitted ScoreDistribution, or None without a fitted model."""
+def score_distribution(geometry: bool = False):
+    """The fitted ScoreDistribution (``geometry``: of the geometry alone, the meter of a pose
+    against a photo in Mimic), or None without a fitted model."""
     model = fitted_model()
-    return None if model is None else getattr(model, "distribution", None)
+    if model is None:
+        return None
+    return getattr(model, "geometry_distribution" if geometry else "distribution", None)
 
 
-def default_match() -> float:
+def default_match(geometry: bool = False) -> float:
     """The score that counts as a match (without a therapist's choice): what
     :data:`MATCH_FRACTION` of real same-emotion pairs reach."""
-    dist = score_distribution()
+    dist = score_distribution(geometry)
     return UNFITTED_MATCH if dist is None else round(dist.threshold_for(MATCH_FRACTION), 1)
 
 
-def star_thresholds() -> tuple[float, ...]:
+def star_thresholds(geometry: bool = False) -> tuple[float, ...]:
     """The meter's stars: the scores :data:`STAR_FRACTIONS` of real same-emotion pairs reach."""
-    dist = score_distribution()
+    dist = score_distribution(geometry)
     if dist is None:
         return UNFITTED_STARS
     return tuple(round(dist.threshold_for(f), 1) for f in STAR_FRACTIONS)
 
 
-def meter_score(face, target, mirrored: bool):
+def meter_score(face, target, mirrored: bool, posterior=None, emotion=None):
     """The meter's Score of a face's relative features (F,) against a target's (F,): the
-    fitted meter (analysis.fitted: the same weights as its score distribution), else
-    analysis.scoring.compare."""
+    fitted meter (analysis.fitted: the same weights as its score distribution; with the real
+    face's own ``posterior`` and the ``emotion`` the other side shows, blended as there),
+    else analysis.scoring.compare."""
     model = fitted_model()
     if model is not None:
-        return model.score(face, target, mirrored)
+        return model.score(face, target, mirrored, posterior, emotion)
     from analysis.scoring import compare
 
     return compare(face, target, mirrored)
@@ -90,7 +94,14 @@ def measure_photo(features, photo, joints):
     if features is None or not photo.has_face:
         return None
     avatar = features.relative_joints(joints)
+    # the geometry alone: a drawn pose has no posterior, and blending in the photo's posterior
+    # of the pose's nearest emotion would jump as that flips (its threshold and stars come
+    # from the geometry's own fitted distribution: default_match(geometry=True))
     return meter_score(avatar, photo.relative, photo.mirrored)
+
+
+def _posterior(photo):
+    return getattr(photo.result, "posterior", None)
 
 
 def closest_emotion(photo, features, presets: dict) -> str | None:
@@ -100,7 +111,8 @@ def closest_emotion(photo, features, presets: dict) -> str | None:
     best, best_s = None, -1.0
     for name, pose in presets.items():
         try:
-            s = meter_score(photo.relative, features.target(pose).relative, photo.mirrored).overall
+            s = meter_score(photo.relative, features.target(pose).relative, photo.mirrored,
+                            _posterior(photo), name).overall  # fmt: skip
         except (ValueError, KeyError) as exc:
             log.info("preset %s not compared: %s", name, exc)
             continue

@@ -57,7 +57,7 @@ class MimicScene(BuildAFaceScene):
         self._logged_for = None
         self._closed = False
         super().__init__(app, character_id)
-        self.threshold = match_threshold(app)
+        self.threshold = match_threshold(app, geometry=True)
         self.features = self._avatar_features()
         self.set_photo(photo)
 
@@ -87,7 +87,7 @@ class MimicScene(BuildAFaceScene):
         rect = pygame.Rect(left + self.px(8), y + self.px(6), right - left - self.px(16),
                            b - self.px(12))  # fmt: skip
         if self.meter is None:
-            self.meter = Meter(rect, horizontal=True, stars=star_thresholds())
+            self.meter = Meter(rect, horizontal=True, stars=star_thresholds(geometry=True))
         else:
             self.meter.rect = rect
         self._scored_for = None  # measure again for the new meter

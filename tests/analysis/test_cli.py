@@ -100,15 +100,18 @@ def test_score_against_a_preset_and_a_pose_file(shipped_presets, astronaut_png, 
     save_pose(path, shipped_presets.load_preset("joy"))
     assert main([*args, "--pose", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["overall"] == pytest.approx(joy["overall"])
-    # the same photo as its own neutral (half of it: a calm photo is shrunk towards the fitted
-    # human neutral) moves her towards the neutral pose and away from joy
+    # the same photo as its own neutral: its landmarks count half (a calm photo is shrunk
+    # towards the fitted human neutral), its look not at all (measured on real photo pairs:
+    # docs/analysis.md), so she moves a little towards the neutral pose and away from joy
     assert main([*args, "--pose", "neutral"]) == 0
     prior = json.loads(capsys.readouterr().out)
     assert main([*args, "--pose", "neutral", "--neutral", str(astronaut_png)]) == 0
     calm = json.loads(capsys.readouterr().out)
-    assert calm["neutral"] == "image" and calm["overall"] > prior["overall"] + 5
+    assert calm["neutral"] == "image"
+    assert calm["blend"]["geometry"] > prior["blend"]["geometry"]
+    assert calm["overall"] > prior["overall"]
     assert main([*args, "--pose", "joy", "--neutral", str(astronaut_png)]) == 0
-    assert json.loads(capsys.readouterr().out)["overall"] < joy["overall"] - 3
+    assert json.loads(capsys.readouterr().out)["overall"] < joy["overall"]
     assert main([*args, "--pose", "no-such-pose"]) == 2
     assert "neither a pose file nor a preset" in capsys.readouterr().err
     assert (
