@@ -222,20 +222,21 @@ class FittedModel:
     # --- placing a face -------------------------------------------------------------------
     def place_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None,
                          weight: float | None = None,
-                         look_weight: float = 0.0) -> np.ndarray:  # fmt: skip
+                         look_weight: float | None = None) -> np.ndarray:  # fmt: skip
         """Avatar relative features (F,) of a human descriptor (D,) (or (N, D) -> (N, F));
         ``neutral`` the person's own neutral descriptor, or None for the fitted human neutral.
         ``weight``: how much that neutral counts against the fitted one: 1 for a webcam
         calibration (many frames of this very session); by default the fitted
         ``calibration_weight`` for one calm photo taken another time (a noisy estimate).
         ``look_weight``: how much the neutral's appearance counts (``own_neutral``): 0 for a
-        photo taken another time (measured), 1 for a webcam calibration of this session."""
+        photo taken another time (measured), 1 for a webcam calibration of this session; by
+        default 1 when ``weight`` is 1 (a webcam calibration), else 0."""
         placement, delta = self.placement_for(d, neutral, weight, look_weight)
         return placement.place(delta)
 
     def placement_for(self, d: np.ndarray, neutral: np.ndarray | None = None,
                       weight: float | None = None,
-                      look_weight: float = 0.0) -> tuple[Placement, np.ndarray]:  # fmt: skip
+                      look_weight: float | None = None) -> tuple[Placement, np.ndarray]:  # fmt: skip
         """The placement for a descriptor (D,) and its delta from the neutral (see
         ``place_descriptor``): the landmarks-only one when the appearance is unknown (NaN: no
         image for the face or for its neutral)."""
@@ -244,14 +245,15 @@ class FittedModel:
             kind, delta = "prior", d - self.neutral
         else:
             w = self.calibration_weight if weight is None else float(weight)
-            kind, delta = "calibrated", d - own_neutral(self.neutral, neutral, w, look_weight)
+            look = (1.0 if w == 1.0 else 0.0) if look_weight is None else float(look_weight)
+            kind, delta = "calibrated", d - own_neutral(self.neutral, neutral, w, look)
         if "landmarks" in self.placements and np.isnan(delta[..., _APPEARANCE_SLICE]).any():
             kind = "landmarks"
         return self.placements[kind], delta
 
     def emotions_descriptor(self, d: np.ndarray, neutral: np.ndarray | None = None,
                             weight: float | None = None,
-                            look_weight: float = 0.0) -> dict[str, float]:  # fmt: skip
+                            look_weight: float | None = None) -> dict[str, float]:  # fmt: skip
         """The placement's own posterior over the preset emotions of a descriptor (D,), with
         the same neutral and weights as ``place_descriptor``."""
         placement, delta = self.placement_for(d, neutral, weight, look_weight)

@@ -257,9 +257,8 @@ class Analyzer:
             # a webcam calibration is this session's own calm face: it counts fully
             weight = 1.0 if self.neutral.source == "calibrated" else None
             own = self.neutral.descriptor if calibrated else None
-            look = 1.0 if weight == 1.0 else 0.0  # a webcam calibration: its look counts too
-            relative = self.model.place_descriptor(desc, own, weight, look)
-            posterior = self.model.emotions_descriptor(desc, own, weight, look)
+            relative = self.model.place_descriptor(desc, own, weight)
+            posterior = self.model.emotions_descriptor(desc, own, weight)
         else:
             relative = self.neutral.relative(raw)
             posterior = None
