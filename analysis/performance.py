@@ -411,20 +411,11 @@ class Performance:
     # --- face -> pose ---------------------------------------------------------------------
     def _delta(self, d, neutral, weight):
         """(the placement, the descriptor delta, the neutral used) as
-        ``FittedModel.place_descriptor`` picks them."""
-        m = self.model
+        ``FittedModel.place_descriptor`` picks them (``FittedModel.placement_for``: the
+        landmarks-only placement without an image, the calibration's look rule)."""
         d = np.asarray(d, np.float64)
-        if neutral is None:
-            own = m.neutral
-        else:
-            w = m.calibration_weight if weight is None else float(weight)
-            own = w * np.asarray(neutral, np.float64) + (1.0 - w) * m.neutral
-        pick = getattr(m, "_delta", None)  # the model's own choice (e.g. landmarks alone)
-        if pick is not None:
-            placement, delta = pick(d, neutral, weight)
-            return placement, delta, own
-        kind = "prior" if neutral is None else "calibrated"
-        return m.placements[kind], d - own, own
+        placement, delta = self.model.placement_for(d, neutral, weight)
+        return placement, delta, d - delta
 
     def weights(self, d, neutral=None, weight: float | None = None, mirrored: bool = False):
         """Per area of the placement used, (the area, the centred basis weights
