@@ -23,11 +23,15 @@ means what ``buildaface match`` says the face means. The result is an ordinary
 - **One neutral**: the fitted model's human neutral descriptor (no calibration), or the child's
   calm descriptor shrunk towards it by the model's ``calibration_weight`` (a webcam calibration
   of this very session counts fully: ``weight=1``, as in analysis.pipeline).
-- **Liveliness**: a fraction :data:`LIVELY` of the child's own landmark moves is added on top
+- **The weights** (LIVELY, BLEND, SHARPEN, MIX, TEMPERATURE: :func:`fitted_weights`) are
+  fitted person-disjoint for each kind of meter (docs/become.md); with a meter that blends in
+  the placement's own posterior, the blend weights are a softmax of the meter's scores instead
+  of the placement's probabilities (those scores then know more than the probabilities).
+- **Liveliness**: a fraction LIVELY of the child's own landmark moves is added on top
   (blinks, a single raised brow, the mouth opening while talking), the landmarks that drive
   each joint written down by hand (:data:`DRIVERS`), the gain per region group and axis the
   ratio of how far the presets move those joints to how far real faces move their landmarks
-  (the fitted descriptor spread). The fraction is fitted person-disjoint (docs/become.md).
+  (the fitted descriptor spread).
 - **Limits**: each edit point's move is clipped to 1.25 × the span the basis poses reach, and
   each region is expressed in the widest deformation space (d) its presets use, so every
   recorded key is a pose the editor can show and edit (edit points inside their canvas).
@@ -67,23 +71,29 @@ LABEL_PRESET = {
     "sadness": "sadness",
     "surprise": "surprise",
 }
-# The weights below are fitted on the labelled photos, person-disjoint (analysis.performance_fit,
-# docs/become.md): the fraction of the child's own landmark moves added to the fitted blend,
-LIVELY = 0.1
-# the blend's weights times this (1: as the placement says; more: the avatar livelier),
-BLEND = 1.0
-# the placement's probabilities sharpened to this power before they blend (1: as placed; more:
-# a face leans further towards its likeliest pose),
-SHARPEN = 2.0
-# the share of the sharpened probabilities in the blend (0: the placement's own; 1: sharpened)
-MIX = 1.0
-# None: the blend weights are the placement's probabilities; a number: they are a softmax of the
-# fitted meter's scores (0-100) of the face against every preset at this temperature, the
-# scores ``buildaface match`` ranks by (the placement's own posterior included when the meter
-# blends it in)
-TEMPERATURE: float | None = None
-# the committed weights, in analysis.performance_fit.GRID's order
-WEIGHTS = (LIVELY, BLEND, SHARPEN, MIX, TEMPERATURE)
+# The mapping's weights, (LIVELY, BLEND, SHARPEN, MIX, TEMPERATURE):
+# - LIVELY: the fraction of the child's own landmark moves added to the fitted blend;
+# - BLEND: the blend's weights times this (1: as the placement says; more: livelier);
+# - SHARPEN: the placement's probabilities raised to this power (then normalized) before they
+#   blend (1: as placed; more: a face leans further towards its likeliest pose), MIX the share
+#   of the sharpened ones (0: the placement's own);
+# - TEMPERATURE: None, the blend weights are the placement's probabilities; a number, they are a
+#   softmax at this temperature of the fitted meter's scores (0-100) of the face against every
+#   preset, the scores ``buildaface match`` ranks by.
+# Fitted on the labelled photos, person-disjoint (analysis.performance_fit, docs/become.md),
+# for each kind of meter: one that scores geometry alone, and one that blends the placement's
+# own emotion posterior into the score (``FittedModel.own_blend`` > 0), whose scores then
+# carry what the posterior knows.
+WEIGHTS_GEOMETRY = (0.1, 1.0, 2.0, 1.0, None)
+WEIGHTS_POSTERIOR = (0.2, 0.8, 1.0, 1.0, 2.0)
+WEIGHT_NAMES = ("lively", "blend", "sharpen", "mix", "temperature")
+
+
+def fitted_weights(model) -> tuple:
+    """The fitted weights for this model's kind of meter."""
+    return WEIGHTS_POSTERIOR if float(getattr(model, "own_blend", 0.0)) > 0 else WEIGHTS_GEOMETRY
+
+
 LIMIT_MARGIN = 1.25  # an edit point may go this far beyond the span the basis poses reach
 MIRROR_SUFFIX = "~mirror"  # analysis.fit's name for the mirror image of a one-sided basis pose
 # rig region group -> the fitted area whose probabilities move it (others: "mouth"; a model
@@ -227,28 +237,32 @@ class Performance:
 
     ``presets`` (name -> Pose) are the basis poses the fitted model blends (its
     ``basis_names``; a character lacking one cannot follow a face: ValueError); ``model`` the
-    fitted scoring (default: the committed one); ``lively`` the fraction of the child's own
-    landmark moves added; ``blend`` multiplies the fitted blend; ``sharpen`` the power the
-    probabilities are raised to (then normalized) before they blend."""
+    fitted scoring (default: the committed one); ``weights`` (LIVELY, BLEND, SHARPEN, MIX,
+    TEMPERATURE) the mapping's weights (default: :func:`fitted_weights` for the model), each
+    also settable alone (``lively=0.0``)."""
 
     def __init__(
         self,
         rig: Rig,
         presets: Mapping[str, Pose],
         model: FittedModel | None = None,
-        lively: float = LIVELY,
-        blend: float = BLEND,
-        sharpen: float = SHARPEN,
-        mix: float = MIX,
-        temperature: float | None = TEMPERATURE,
+        weights: tuple | None = None,
+        **overrides,
     ) -> None:
         self.rig = rig
         self.model = model if model is not None else load_model()
-        self.lively = float(lively)
-        self.blend = float(blend)
-        self.sharpen = float(sharpen)
-        self.mix = float(mix)
-        self.temperature = None if temperature is None else float(temperature)
+        unknown = set(overrides) - set(WEIGHT_NAMES)
+        if unknown:
+            raise TypeError(f"unknown weights {sorted(unknown)}")
+        values = dict(zip(WEIGHT_NAMES, weights or fitted_weights(self.model), strict=True))
+        values.update(overrides)
+        self.settings = tuple(values[n] for n in WEIGHT_NAMES)  # the weights in use
+        self.lively = float(values["lively"])
+        self.blend = float(values["blend"])
+        self.sharpen = float(values["sharpen"])
+        self.mix = float(values["mix"])
+        t = values["temperature"]
+        self.temperature = None if t is None else float(t)
         self.joints = tuple(j.name for j in rig.joints)
         self.regions = tuple(r.name for r in rig.regions)
         self.d = {r: _region_d(presets, r) for r in self.regions}

@@ -12,8 +12,8 @@ placement, the meter); then each held-out photo
   and the preset whose target the fitted meter ranks first against the avatar's features is
   the ``become`` answer.
 
-The mapping's weights (:data:`analysis.performance.LIVELY`, ``BLEND``, ``SHARPEN``, ``MIX``,
-``TEMPERATURE``) are chosen per fold on the *other* folds' photos (:func:`pick` over
+The mapping's weights (``analysis.performance.fitted_weights``: LIVELY, BLEND, SHARPEN, MIX,
+TEMPERATURE) are chosen per fold on the *other* folds' photos (:func:`pick` over
 :data:`GRID` on the selection character), so no photo's answer depends on a weight picked with
 its own label. Printed: top-1, the mean of
 the classes' figures, per class, the confusion, and the weights picked. ``bench/become.py``
@@ -208,7 +208,7 @@ def check(
         per_fold.append((f, test, model, cal))
         ch, av = characters[select], avatars[select]
         for g in grid:
-            perf = Performance(ch.rig, poses, model, *g)
+            perf = Performance(ch.rig, poses, model, g)
             for i in test:
                 rel = av.relative_joints(solve(ch.rig, perf.pose(desc[i])))
                 answer = model.match(rel, targets[select])[0][0]
@@ -227,7 +227,7 @@ def check(
                 answer = match_answer(model, desc[i], neutral, six)
                 checks[("match", calibrated)].add(label, answer, f)
         for cid, ch in characters.items():
-            perf = Performance(ch.rig, poses, model, *g)
+            perf = Performance(ch.rig, poses, model, g)
             for i in test:
                 label = fit.EMOTION_PRESET[photos[i].emotion]
                 for calibrated in (False, True):

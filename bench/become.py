@@ -15,9 +15,10 @@ the scoring's validity check, in one run:
   (the fitted placement's nearest preset) on the same photos and folds, the goal;
   ``become.match_top1_fit_prior``: ``analysis.fit.validity``'s own top-1, run alongside (equal
   to ``match_top1_prior`` while this check fits the folds as analysis.fit does);
-- ``become.weights_picked``: the weights (analysis.performance.WEIGHTS) picked per fold on the
-  other folds, ``become.weights_all_folds`` the same rule on all folds (what the committed
-  constants should be), ``become.grid_top1`` every candidate's top-1.
+- ``become.weights_picked``: the weights (analysis.performance.fitted_weights) picked per fold
+  on the other folds, ``become.weights_all_folds`` the same rule on all folds (what the
+  committed weights for this kind of meter should be), ``become.grid_top1`` every candidate's
+  top-1.
 
 ``python -m bench.become --sheet docs/become_contact_sheet.png`` draws the contact sheet."""
 
@@ -45,7 +46,8 @@ def validity() -> dict:
         return {"become.validity": f"skipped: no labelled photos at {faces_dir()}"}
     import numpy as np
 
-    from analysis.performance import WEIGHTS
+    from analysis.fitted import load_model
+    from analysis.performance import fitted_weights
     from analysis.performance_fit import check, load_content, summary
     from bench import quick
 
@@ -54,7 +56,7 @@ def validity() -> dict:
     grid = None
     if quick():  # a smoke run: one character, the committed weights, an eighth of the photos
         chars = dict(list(chars.items())[:1])
-        grid = (WEIGHTS,)
+        grid = (fitted_weights(load_model()),)
     result = check(photos, chars, poses, **({"grid": grid} if grid else {}))
     out = summary(result, list(chars))
     out["become.faces_found"] = round(float(np.mean([p.points is not None for p in photos])), 4)
