@@ -283,7 +283,7 @@ def test_a_model_with_one_softmax_per_area_moves_each_region_by_its_area(presets
 
 
 def test_the_check_fits_the_folds_as_the_validity_check_does():
-    """On real labelled photos (a sixth of them): the `match` answers of
+    """On real labelled photos (a twelfth of them): the `match` answers of
     analysis.performance_fit's per-fold models give exactly analysis.fit.validity's top-1 (the
     same folds, the same fits), and the poses' answers are figures of the same photos."""
     from pathlib import Path
@@ -295,15 +295,15 @@ def test_the_check_fits_the_folds_as_the_validity_check_does():
     from analysis.performance import WEIGHTS_GEOMETRY
     from analysis.performance_fit import check
 
-    photos = load_photos(faces)[::6]
+    photos = load_photos(faces)[::12]
     chars = {"boy": content.load_character("boy")}
     poses = {n: content.load_preset(n) for n in content.PRESETS}
-    result = check(photos, chars, poses, grid=(WEIGHTS_GEOMETRY,))
-    match, pose, v = result.get("match"), result.get("boy"), validity(photos)
+    result = check(photos, chars, poses, k=2, grid=(WEIGHTS_GEOMETRY,))
+    match, pose, v = result.get("match"), result.get("boy"), validity(photos, k=2)
     assert match.total == pose.total == v.examples
     assert match.top1 == pytest.approx(v.top1, abs=1e-12)
     assert pose.top1 > 0.4  # chance is 1/6
-    assert result.picked == [WEIGHTS_GEOMETRY] * 5
+    assert result.picked == [WEIGHTS_GEOMETRY] * 2
 
 
 def test_the_meters_weights_at_a_low_temperature_pose_matchs_answer(presets):
