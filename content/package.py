@@ -34,7 +34,7 @@ from content import layout as L
 from engine.canvas import Rect
 from engine.character import PART_ID, PARTS, SEMANTIC_POINTS, Character, SemanticAnchors
 from engine.files import FileFormatError, load_json, require
-from engine.rig import Joint, LipSeam, Region, Rig
+from engine.rig import Joint, LipSeam, LipSheet, Region, Rig
 from engine.skinning import SkinWeights
 from engine.weights import auto_weights
 
@@ -45,6 +45,8 @@ CACHE_VERSION = "1"
 CACHE_ENV = "BUILDAFACE_CACHE_DIR"
 HERE = Path(__file__).resolve().parent
 SHIPPED_DIR = HERE / "characters"
+# the lip triangles kept from turning over (engine.rig.LipSheet): those facing the front camera
+LIP_FRONT = 0.2
 GENERATOR_SOURCES = ("face.py", "geometry.py", "layout.py", "package.py")
 
 
@@ -303,6 +305,8 @@ def _generated(data: dict, folder: Path, path: Path) -> Character:
     surface = trimesh.Trimesh(arrays["ref_vertices"], arrays["ref_faces"], process=False)
     skin = SkinWeights(arrays["skin_indices"], arrays["skin_weights"], len(joints))
     seam = arrays["lip_seam"]
+    lips = arrays["parts"][mesh.faces[:, 0]] == PARTS.index("lips")
+    front = mesh.faces[lips & (mesh.face_normals[:, 2] > LIP_FRONT)]
     rig = Rig(
         L.LAYOUT_ID,
         joints,
@@ -310,6 +314,7 @@ def _generated(data: dict, folder: Path, path: Path) -> Character:
         surface,
         skin,
         lip_seam=LipSeam.from_vertices(skin, arrays["vertices"], seam[:, 0], seam[:, 1]),
+        lip_sheet=LipSheet.from_faces(skin, arrays["vertices"], front),
     )
     sem = arrays["semantic"].astype(np.int64)
     anchors = SemanticAnchors(

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.rig import Rig
+from engine.rig import Rig, front_areas
 
 MOUTH_REGIONS = ("mouth_upper", "mouth_lower", "jaw")
 
@@ -37,6 +37,8 @@ CHIN_ROOM = 0.5
 SLOPE = 2.0
 # how far (× half the mouth's width) a lower-lip joint may rise: it only presses the lips
 PRESS = 0.25
+# every front-facing lip triangle keeps at least this share of its neutral front-view area
+LIP_AREA = 0.1
 
 
 def mouth_rows(rig: Rig) -> tuple[np.ndarray, np.ndarray] | None:
@@ -81,8 +83,11 @@ def keep_lips_apart(rig: Rig, joints: np.ndarray) -> np.ndarray:
         return joints
     up, lo = rows
     _heights(rig, joints, up, lo)
-    if rig.lip_seam is not None:
-        _seam_apart(rig, joints, np.concatenate([up, lo]))
+    mouth = np.concatenate([up, lo])
+    for _ in range(4):
+        moved = rig.lip_seam is not None and _seam_apart(rig, joints, mouth)
+        if rig.lip_sheet is None or not _lips_unfolded(rig, joints, mouth) and not moved:
+            break
     return joints
 
 
@@ -238,6 +243,7 @@ def _seam_apart(rig: Rig, joints: np.ndarray, mouth: np.ndarray, sweeps: int = 3
     vertex stays at or above its lower partner. Each violated pair is projected onto its
     half-space by moving only the mouth joints' heights (Kaczmarz sweeps; the pairs are few)."""
     seam = rig.lip_seam
+    moved = False
     d_all = seam.difference
     d = d_all[:, mouth]
     norm2 = (d * d).sum(axis=1)
@@ -247,8 +253,46 @@ def _seam_apart(rig: Rig, joints: np.ndarray, mouth: np.ndarray, sweeps: int = 3
         bad = np.nonzero((g < -1e-5) & (norm2 > 1e-12))[0]
         if not len(bad):
             break
+        moved = True
         for k in bad[np.argsort(g[bad])]:
             gk = seam.gap[k] + d_all[k] @ rise
             if gk < 0:
                 rise[mouth] -= gk * d[k] / norm2[k]
     joints[mouth, 1] = rig.neutral[mouth, 1] + rise[mouth]
+    return moved
+
+
+def _lips_unfolded(rig: Rig, joints: np.ndarray, mouth: np.ndarray, sweeps: int = 30) -> bool:
+    """The exact condition on the skinned lip triangles (``Rig.lip_sheet``): each keeps at
+    least LIP_AREA of its neutral front-view area, so none turns over. Where the mouth is
+    squeezed narrow the lower lip's joints sit close together in x while their heights may
+    still differ by SLOPE × their gap, and a linear skin between two such joints (its weights
+    also change with height) shears past upright beside a corner: a few triangles turned over
+    when both lips were drawn lopsided. Each thin triangle's area (bilinear in the joints'
+    front-view offsets) is raised to the floor by a least-norm step of the mouth joints'
+    (x, y) (Kaczmarz sweeps, re-linearised each time; the triangles in trouble are few).
+    True when it moved anything."""
+    sheet = rig.lip_sheet
+    off = joints[:, :2] - rig.neutral[:, :2]
+    w, tri = sheet.weights, sheet.triangles
+    floor = LIP_AREA * sheet.area
+    moved = False
+    for _ in range(sweeps):
+        a = front_areas((sheet.rest + w @ off)[tri])
+        bad = np.nonzero(a < floor * (1 - 1e-6))[0]
+        if not len(bad):
+            break
+        moved = True
+        for k in bad[np.argsort(a[bad] / floor[bad])]:
+            p = sheet.rest[tri[k]] + w[tri[k]] @ off  # (3, 2)
+            ak = front_areas(p[None])[0]
+            if ak >= floor[k]:
+                continue
+            gx = p[[1, 2, 0], 1] - p[[2, 0, 1], 1]  # d(2 × area) / d(vertex x, y)
+            gy = p[[2, 0, 1], 0] - p[[1, 2, 0], 0]
+            g = w[tri[k]][:, mouth].T @ np.column_stack([gx, gy])  # (M, 2)
+            n2 = float((g * g).sum())
+            if n2 > 1e-12:
+                off[mouth] += (1.05 * floor[k] - ak) * g / n2
+    joints[mouth, :2] = rig.neutral[mouth, :2] + off[mouth]
+    return moved

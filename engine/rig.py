@@ -50,6 +50,40 @@ class LipSeam:
 
 
 @dataclass(frozen=True, eq=False)
+class LipSheet:
+    """The lips' front-facing triangles, for keeping them from turning over
+    (engine.mouth.keep_lips_apart): ``triangles`` (F, 3) index ``rest`` (U, 2), the neutral
+    front-view (x, y) of the skin vertices they use, and ``weights`` (U, J) their skin weights
+    (dense: the lips are a few hundred vertices); ``area`` (F,) the triangles' neutral signed
+    front-view areas (> 0: every triangle is wound to face the camera)."""
+
+    triangles: np.ndarray
+    rest: np.ndarray
+    weights: np.ndarray
+    area: np.ndarray
+
+    @classmethod
+    def from_faces(cls, skin: SkinWeights, vertices, faces) -> LipSheet:
+        """From a render mesh's skin weights, its vertices and the lip faces that face the
+        front camera (each wound so that its front-view area is positive)."""
+        faces = np.asarray(faces, np.int64).reshape(-1, 3)
+        used, tri = np.unique(faces, return_inverse=True)
+        tri = tri.reshape(-1, 3)
+        rest = np.asarray(vertices, np.float64)[used][:, :2]
+        area = front_areas(rest[tri])
+        keep = np.abs(area) > 1e-7
+        tri = np.where((area < 0)[:, None], tri[:, ::-1], tri)[keep]
+        weights = np.asarray(skin.matrix[used].todense(), np.float64)
+        return cls(tri, rest, weights, np.abs(area[keep]))
+
+
+def front_areas(t: np.ndarray) -> np.ndarray:
+    """Signed front-view (x, y) areas × 2 of triangles (F, 3, 2)."""
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    return e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+
+
+@dataclass(frozen=True, eq=False)
 class Rig:
     """Joints + regions + the hidden reference mesh R_m (the undeformed surface joints slide
     on). ``skin`` holds the sparse skin weights of the render mesh, when there is one.
@@ -67,6 +101,8 @@ class Rig:
     # ``difference`` (K, J) = the upper vertex's skin weights minus the lower one's,
     # ``gap`` (K,) their neutral height difference (≥ 0)
     lip_seam: LipSeam | None = None
+    # the lips' front-facing triangles (skinned), so that none turns over (LipSheet)
+    lip_sheet: LipSheet | None = None
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:

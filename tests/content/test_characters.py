@@ -354,13 +354,13 @@ def _lip_orientation(c, vertices):
 
 def test_no_lip_triangle_turns_over_under_random_child_strokes(characters):
     """Seeded random strokes a child can draw across the lip canvases (lopsided, past the
-    edges, one lip, both, with the jaw) on every shipped character: lower-lip strokes (alone or
-    with the jaw) and upper-lip strokes turn no front-facing lip triangle over. Before
-    engine/mouth.py's widths (lower joints between the corners, the mouth's sideways travel,
-    the chin under the lip, the lower lip's press and slope) every lower-lip stroke turned
-    20-60 lip triangles over near a corner. Known limit: when both lips are drawn lopsided in
-    different directions about one stroke in a hundred still turns a few triangles (on Blu up
-    to 9) beside a corner; bounded here so it cannot grow unnoticed."""
+    edges, one lip, both, with the jaw) on every shipped character turn no front-facing lip
+    triangle over. Before engine/mouth.py's widths (lower joints between the corners, the
+    mouth's sideways travel, the chin under the lip, the lower lip's press and slope) every
+    lower-lip stroke turned 20-60 lip triangles over near a corner; before its lip sheet
+    (``_lips_unfolded``) both lips drawn lopsided in different directions still turned up to
+    9 triangles beside a corner in about one stroke in a hundred (here: Leo 2 strokes,
+    Blu 3)."""
     combos = (
         ("mouth_upper",),
         ("mouth_lower",),
@@ -373,18 +373,55 @@ def test_no_lip_triangle_turns_over_under_random_child_strokes(characters):
         a0 = _lip_orientation(c, c.mesh.vertices)
         facing = np.abs(a0) > 1e-7
         assert facing.sum() > 100, cid
-        both_turned = []
-        for trial in range(60 * len(combos)):
+        turned = []
+        for trial in range(160 * len(combos)):
             regions = combos[trial % len(combos)]
             pose = sketch_pose(c.rig, {r: _child_stroke(rng) for r in regions})
             a1 = _lip_orientation(c, c.posed_vertices(solve(c.rig, pose)))
-            turned = int((facing & (np.sign(a1) != np.sign(a0))).sum())
-            if len(regions) > 1 and regions[0] == "mouth_upper":
-                both_turned.append(turned)
-            else:
-                assert turned == 0, (cid, regions, trial, turned)
-        both = np.array(both_turned)
-        assert (both > 0).mean() <= 0.04 and both.max() <= 10, (cid, both[both > 0])
+            turned.append(int((facing & (np.sign(a1) != np.sign(a0))).sum()))
+        turned = np.array(turned)
+        assert turned.max() == 0, (cid, np.nonzero(turned)[0], turned[turned > 0])
+
+
+def test_no_preset_turns_a_lip_triangle_over(characters):
+    """Every preset on every shipped character: no front-facing lip triangle turned over.
+    Surprise's O squeezed the lips so narrow that it turned 5 on Leo (to −0.39 of its neutral
+    area) and more on Mimi before the lip sheet."""
+    from content.presets import EMOTIONS, preset_pose
+
+    for cid, c in characters.items():
+        a0 = _lip_orientation(c, c.mesh.vertices)
+        facing = np.abs(a0) > 1e-7
+        for name in EMOTIONS:
+            a1 = _lip_orientation(c, c.posed_vertices(solve(c.rig, preset_pose(c.rig, name))))
+            assert not (facing & (np.sign(a1) != np.sign(a0))).any(), (cid, name)
+
+
+def test_the_lip_sheet_keeps_a_squeezed_lopsided_mouth_unfolded(characters):
+    """Known answer (Blu, seeded stroke 302 of the test above): an upper lip drawn down from
+    its right end and a lower lip drawn as a lopsided V squeeze the mouth to 2/3 of its width
+    with the lower lip's middle pressed up and its left joint pulled far down; the skin between
+    those two joints turned 7 lip triangles over. Every front-facing lip triangle now keeps at
+    least LIP_AREA of its neutral area, and the mouth still goes where the strokes took it."""
+    from engine.mouth import LIP_AREA
+    from engine.rig import front_areas
+
+    c = characters["blu"]
+    up = [(0.82, 0.54), (0.69, 0.4), (0.6, 0.23), (0.49, 0.23), (0.42, 0.36), (0.35, 0.49)]
+    lo = [(0.0, 0.45), (0.4, 0.06), (0.8, 0.1), (1.15, 0.97)]
+    strokes = {"mouth_upper": np.array(up), "mouth_lower": np.array(lo)}  # the samples as drawn
+    j = solve(c.rig, sketch_pose(c.rig, strokes))
+    sheet = c.rig.lip_sheet
+    assert len(sheet.triangles) > 100
+    a0, a1 = (_lip_orientation(c, v) for v in (c.mesh.vertices, c.posed_vertices(j)))
+    assert not ((np.abs(a0) > 1e-7) & (np.sign(a1) != np.sign(a0))).any()
+    area = front_areas((sheet.rest + sheet.weights @ (j - c.rig.neutral)[:, :2])[sheet.triangles])
+    assert (area / sheet.area).min() >= 0.99 * LIP_AREA
+    idx = c.rig.joint_index
+    rise = j[:, 1] - c.rig.neutral[:, 1]
+    assert rise[idx["lip_lower_L"]] < -0.1 and rise[idx["lip_lower_mid"]] > 0.02, rise
+    width = j[idx["mouth_corner_L"], 0] - j[idx["mouth_corner_R"], 0]
+    assert width < 0.75 * (2 * c.rig.neutral[idx["mouth_corner_L"], 0])
 
 
 def test_a_face_line_across_the_mouth_from_past_a_corner_is_a_mouth_stroke(characters):
