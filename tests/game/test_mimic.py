@@ -638,10 +638,10 @@ def test_the_match_and_the_stars_come_from_the_fitted_distribution(girl_app):
 
 
 def test_ordinary_strokes_reproducing_the_photo_reach_the_match(girl_app):
-    """The astronaut smiles (a broad open smile): on the shipped girl, a smile stroke on each
-    lip comes close to the match with "smile more" as the hint (one stroke scored 32 before
-    the fitted scoring), the joy preset's strokes celebrate, the other emotions' strokes stay
-    below it, and doing nothing never counts."""
+    """The astronaut smiles (a broad open smile): on the shipped girl, one ordinary smile
+    stroke comes close with "smile more" as the hint (it scored 32 before the fitted scoring),
+    that stroke exaggerated with the slider reaches the match, the joy preset's strokes score
+    well above it, the other emotions' strokes stay below it, and doing nothing never counts."""
     from game.cli.play import canvas_stroke_points
 
     scene = take_photo(girl_app)
@@ -651,20 +651,21 @@ def test_ordinary_strokes_reproducing_the_photo_reach_the_match(girl_app):
     drag(girl_app, canvas_stroke_points(scene, "mouth_upper", "smile"))
     steps(girl_app, 0.1)
     one = scene.score.overall  # one smile stroke: 61.5 (it was 32 before the fitted scoring)
-    assert one > 55, one
-    drag(girl_app, canvas_stroke_points(scene, "mouth_lower", "smile"))  # and the lower lip
-    steps(girl_app, 0.1)
-    two = scene.score.overall  # 65.1: close to the match (70.1), and the hint says what is left
-    assert two > one and two > 60, (one, two)
+    assert 55 < one < scene.threshold, one
     hint = scene.score.hint
     assert hint.feature == "lip_corner_lift" and hint.direction > 0, hint  # "smile more"
     assert girl_app.event_log.count("attempt_success") == 0
+    # the exaggeration slider on that smile (at its top): 72.0 against the match of 70.1
+    # (before the fitted scoring the slider's maximum gave 58 < 60: no child could succeed)
+    r = scene.slider.rect
+    drag(girl_app, [(r.centerx, r.bottom - r.w // 2 - i * (r.h - r.w // 2) / 7) for i in range(8)])
+    steps(girl_app, 0.1)
+    assert scene.score.overall >= scene.threshold, scene.score.overall
+    assert scene.celebrate > 0 and girl_app.event_log.count("attempt_success") == 1
     scores = {}
     for name in ("joy", "surprise", "sadness", "anger", "fear", "disgust"):
         draw_preset(girl_app, scene, name)
         scores[name] = scene.score.overall
-        if name == "joy":  # the preset-like strokes of the photo's emotion celebrate
-            assert scene.celebrate > 0 and girl_app.event_log.count("attempt_success") == 1
     assert scores["joy"] >= scene.threshold + 10, scores
     assert max(v for k, v in scores.items() if k != "joy") < scene.threshold, scores
 
