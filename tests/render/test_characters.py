@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 import content
+from engine.pose import Pose
+from engine.solve import neutral_curve, solve
 from tests.render.conftest import changed, posed_joints
 
 IDS = list(content.shipped_ids())
@@ -117,3 +119,51 @@ def test_incremental_frames_equal_full_redraws_on_a_character(ctx, shipped, cid)
     finally:
         fast.release()
         full.release()
+
+
+def _mouth_specks(img, camera, character) -> int:
+    """Small dark blobs (≤ 12 px: a "+" of ink is 5) wholly inside the box around the mouth."""
+    from scipy import ndimage
+
+    s = character.semantic_points()
+    ends = camera.project(np.array([s["mouth_corner_R"], s["mouth_corner_L"]]))[:, :2]
+    w, cy = ends[1, 0] - ends[0, 0], ends[:, 1].mean()
+    x0, x1 = int(ends[0, 0] - 0.15 * w), int(ends[1, 0] + 0.15 * w)
+    y0, y1 = int(cy - 0.3 * w), int(cy + 0.35 * w)
+    dark = img[y0:y1, x0:x1, :3].astype(int).sum(axis=2) < 200
+    lab, n = ndimage.label(dark)
+    count = 0
+    for k, sl in enumerate(ndimage.find_objects(lab), start=1):
+        inside = sl[0].start > 0 and sl[1].start > 0
+        inside &= sl[0].stop < dark.shape[0] and sl[1].stop < dark.shape[1]
+        count += bool(inside and (lab[sl] == k).sum() <= 12)
+    return count
+
+
+@pytest.mark.parametrize("cid", IDS)
+def test_nearly_closed_lips_show_no_ink_specks(ctx, shipped, cid):
+    """docs/screenshots/06 and 07: nearly closed lips showed the mouth interior (or the teeth)
+    through their seam at a few isolated pixel centres, and the ink pass drew a black "+" at
+    each (Leo: 6 in the first pose below, 35 over these poses on all four). A sliver one
+    pixel thin behind its rim now reads as the rim; a mouth that is open still gets its dark
+    inside and its line."""
+    from engine.render import Renderer
+
+    c = shipped[cid]
+    r = Renderer(ctx, c, size=(400, 400), samples=0)
+    try:
+        cam = r.front_camera()
+        specks = []
+        for region, dy in (("mouth_upper", 0.4), ("mouth_upper", 0.2), ("mouth_lower", -0.2)):
+            curve = neutral_curve(c.rig, region)
+            bend = 1 - np.linspace(-1, 1, len(curve.points)) ** 2
+            pts = curve.points + np.column_stack([np.zeros(len(bend)), dy * bend])
+            j = solve(c.rig, Pose().with_curve(region, curve.with_points(pts)))
+            specks.append(_mouth_specks(r.render(j, cam, background=BG), cam, c))
+        assert specks == [0, 0, 0], (cid, specks)
+        opened = r.render(posed_joints(c.rig, "mouth_lower", 0.6), cam, background=BG)
+        closed = r.render(None, cam, background=BG)
+        dark = [(im[..., :3].astype(int).sum(axis=2) < 200).sum() for im in (opened, closed)]
+        assert dark[0] > dark[1] + 150, (cid, dark)
+    finally:
+        r.release()

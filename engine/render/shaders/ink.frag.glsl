@@ -16,11 +16,43 @@ out vec4 f_color;
 
 const float NO_LINE = 254.0;  // the catch-light: never a line
 
-vec2 sample_at(ivec2 q) {
-    // (linear depth in head sizes, ink-group code)
+const float PINHOLE_DEPTH = 0.004;  // head sizes: a pinhole lies this much behind its rim
+
+float linear_depth(ivec2 q) {
     float d = texelFetch(u_depth, q, 0).r * 2.0 - 1.0;
+    return u_depth_params.y / (d + u_depth_params.x) * u_depth_params.z;
+}
+
+float code_of(ivec2 q) {
+    return texelFetch(u_color, clamp(q, ivec2(0), textureSize(u_color, 0) - 1), 0).a * 255.0;
+}
+
+// (the rim's depth, the rim's group) when the pixel is a pinhole, else (depth, -1): a pixel of
+// another group between two of one group (above and below, or left and right), behind them: a
+// sliver thinner than a pixel seen through a surface. Nearly closed lips showed the dark mouth
+// interior or the teeth through their seam at a few pixel centres, each a "+" (or a dash) of
+// ink (docs/rendering.md); a sliver of one pixel now reads as closed lips. Behind its rim
+// only, so thin things in front (lashes, whiskers, a brow's tip) keep their lines.
+vec2 pinhole_rim(ivec2 q, float code, float depth) {
+    ivec2 e = textureSize(u_color, 0) - 1;
+    ivec2 up = ivec2(0, 1), side = ivec2(1, 0);
+    float u = code_of(q + up), d = code_of(q - up);
+    float l = code_of(q - side), r = code_of(q + side);
+    bool v = abs(u - d) < 0.5 && abs(u - code) > 0.5;
+    bool h = abs(l - r) < 0.5 && abs(l - code) > 0.5;
+    float rim = v ? u : (h ? l : -1.0);
+    if (rim < 0.5 || rim > NO_LINE - 0.5) return vec2(depth, -1.0);  // nor the background
+    ivec2 a = v ? up : side;
+    float around = 0.5 * (linear_depth(clamp(q - a, ivec2(0), e)) + linear_depth(clamp(q + a, ivec2(0), e)));
+    return depth > around + PINHOLE_DEPTH ? vec2(around, rim) : vec2(depth, -1.0);
+}
+
+vec2 sample_at(ivec2 q) {
+    // (linear depth in head sizes, ink-group code; a pinhole takes its rim's depth and group)
+    float depth = linear_depth(q);
     float code = texelFetch(u_color, q, 0).a * 255.0;
-    return vec2(u_depth_params.y / (d + u_depth_params.x) * u_depth_params.z, code);
+    vec2 rim = pinhole_rim(q, code, depth);
+    return rim.y < 0.0 ? vec2(depth, code) : rim;
 }
 
 float edge_to(vec2 m, vec2 a, vec2 b) {
@@ -37,6 +69,11 @@ void main() {
     ivec2 top = textureSize(u_color, 0) - 1;
     vec4 c = texelFetch(u_color, p, 0);
     vec2 m = sample_at(p);
+    if (abs(m.y - c.a * 255.0) > 0.5) {  // a pinhole: its rim's colour
+        ivec2 a = abs(code_of(p + ivec2(0, 1)) - m.y) < 0.5 ? ivec2(0, 1) : ivec2(1, 0);
+        c = 0.5 * (texelFetch(u_color, clamp(p + a, ivec2(0), top), 0)
+                 + texelFetch(u_color, clamp(p - a, ivec2(0), top), 0));
+    }
     ivec2 dx = ivec2(u_width, 0), dy = ivec2(0, u_width);
     float e = max(
         edge_to(m, sample_at(clamp(p - dx, ivec2(0), top)), sample_at(clamp(p + dx, ivec2(0), top))),
