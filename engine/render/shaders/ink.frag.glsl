@@ -47,6 +47,11 @@ vec2 pinhole_rim(ivec2 q, float code, float depth) {
     return depth > around + PINHOLE_DEPTH ? vec2(around, rim) : vec2(depth, -1.0);
 }
 
+vec2 plain_at(ivec2 q) {
+    // (linear depth in head sizes, ink-group code)
+    return vec2(linear_depth(q), texelFetch(u_color, q, 0).a * 255.0);
+}
+
 vec2 sample_at(ivec2 q) {
     // (linear depth in head sizes, ink-group code; a pinhole takes its rim's depth and group)
     float depth = linear_depth(q);
@@ -68,16 +73,24 @@ void main() {
     ivec2 p = ivec2(gl_FragCoord.xy) - u_origin;
     ivec2 top = textureSize(u_color, 0) - 1;
     vec4 c = texelFetch(u_color, p, 0);
-    vec2 m = sample_at(p);
-    if (abs(m.y - c.a * 255.0) > 0.5) {  // a pinhole: its rim's colour
-        ivec2 a = abs(code_of(p + ivec2(0, 1)) - m.y) < 0.5 ? ivec2(0, 1) : ivec2(1, 0);
-        c = 0.5 * (texelFetch(u_color, clamp(p + a, ivec2(0), top), 0)
-                 + texelFetch(u_color, clamp(p - a, ivec2(0), top), 0));
-    }
     ivec2 dx = ivec2(u_width, 0), dy = ivec2(0, u_width);
-    float e = max(
-        edge_to(m, sample_at(clamp(p - dx, ivec2(0), top)), sample_at(clamp(p + dx, ivec2(0), top))),
-        edge_to(m, sample_at(clamp(p - dy, ivec2(0), top)), sample_at(clamp(p + dy, ivec2(0), top))));
+    ivec2 q0 = clamp(p - dx, ivec2(0), top), q1 = clamp(p + dx, ivec2(0), top);
+    ivec2 q2 = clamp(p - dy, ivec2(0), top), q3 = clamp(p + dy, ivec2(0), top);
+    vec2 m = plain_at(p), s0 = plain_at(q0), s1 = plain_at(q1), s2 = plain_at(q2), s3 = plain_at(q3);
+    // a pinhole only matters where groups meet (most pixels skip the extra fetches)
+    if (max(max(abs(s0.y - m.y), abs(s1.y - m.y)), max(abs(s2.y - m.y), abs(s3.y - m.y))) > 0.5) {
+        m = sample_at(p);
+        s0 = sample_at(q0);
+        s1 = sample_at(q1);
+        s2 = sample_at(q2);
+        s3 = sample_at(q3);
+        if (abs(m.y - c.a * 255.0) > 0.5) {  // a pinhole: its rim's colour
+            ivec2 a = abs(code_of(p + ivec2(0, 1)) - m.y) < 0.5 ? ivec2(0, 1) : ivec2(1, 0);
+            c = 0.5 * (texelFetch(u_color, clamp(p + a, ivec2(0), top), 0)
+                     + texelFetch(u_color, clamp(p - a, ivec2(0), top), 0));
+        }
+    }
+    float e = max(edge_to(m, s0, s1), edge_to(m, s2, s3));
     // the outer contour is drawn thicker than the inner lines (a cartoon convention): a pixel
     // of the character with background two taps away is ink too
     if (m.y > 0.5) {
