@@ -20,7 +20,6 @@ from __future__ import annotations
 import logging
 import math
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -300,13 +299,9 @@ class BecomeScene(UIScene):
         """The take in Build-a-Face's timelines folder (the child's own during a therapist's
         session), so it is kept and listed with the child's other timelines."""
         from engine.timeline import save_timeline
+        from game.scenes.timeline_store import new_timeline_path
 
-        stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(self.app.wall_clock()))
-        path = folder / f"take-{stamp}.json"
-        n = 1
-        while path.exists():
-            n += 1
-            path = folder / f"take-{stamp}-{n}.json"
+        path = new_timeline_path(self.app, folder, "take")
         try:
             folder.mkdir(parents=True, exist_ok=True)
             save_timeline(path, timeline)

@@ -24,15 +24,21 @@ def timelines_dir(app) -> Path:
     return child_folder(app.data_dir, "timelines", child)
 
 
-def save_timeline_file(app, timeline: Timeline) -> Path | None:
-    """Write ``timeline`` to a new timestamped file; None (logged) when it cannot be written."""
-    folder = timelines_dir(app)
+def new_timeline_path(app, folder: Path, prefix: str = "timeline") -> Path:
+    """A free file name in ``folder``: PREFIX-YYYYmmdd-HHMMSS.json (the app's wall clock), with
+    -2, -3 ... when that one exists."""
     stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(app.wall_clock()))
-    path = folder / f"timeline-{stamp}.json"
+    path = folder / f"{prefix}-{stamp}.json"
     n = 1
     while path.exists():
         n += 1
-        path = folder / f"timeline-{stamp}-{n}.json"
+        path = folder / f"{prefix}-{stamp}-{n}.json"
+    return path
+
+
+def save_timeline_file(app, timeline: Timeline) -> Path | None:
+    """Write ``timeline`` to a new timestamped file; None (logged) when it cannot be written."""
+    path = new_timeline_path(app, timelines_dir(app))
     try:
         save_timeline(path, timeline)
     except OSError as exc:
