@@ -64,17 +64,6 @@ CALM_RULES = (
 )
 
 
-def fitted_model():
-    """The analysis layer's fitted scoring (analysis.fitted), or None without one."""
-    try:
-        from analysis.fitted import load_model
-
-        return load_model()
-    except (ImportError, ValueError, OSError) as exc:
-        log.info("no fitted scoring for the calm face: %s", exc)
-        return None
-
-
 def _reason(placed: np.ndarray, worst_area: str) -> str:
     """Which kind words fit a refused face placed in the avatar's features (F,)."""
     from analysis.features import FEATURE_INDEX as F
@@ -92,7 +81,10 @@ def judge_calm(raw: np.ndarray, descriptor: np.ndarray | None = None, model=None
     the neutral preset and score at least the fitted calm limit against it (90 % of real
     neutral photos do). ``distance``: (100 - score) / (100 - limit), 1.0 at the limit.
     Without a fitted model (or a descriptor): :data:`CALM_RULES` on ``raw`` (F,)."""
-    model = fitted_model() if model is None else model
+    if model is None:
+        from game.camera.match import fitted_model
+
+        model = fitted_model()
     if model is not None and descriptor is not None:
         check = model.calm_check_descriptor(np.asarray(descriptor, np.float64))
         distance = (100.0 - check.score) / max(100.0 - check.limit, 1e-6)
