@@ -285,11 +285,13 @@ def import_mesh(mesh_path, setup_path, out_dir, force: bool = False) -> tuple[Pa
         _write_package(
             tmp, mesh, mesh_path, setup, layout, names, region_of, snapped, regions, sem, parts
         )
-        load_package(tmp)  # proves it loads like a shipped one (errors name the field)
+        loaded = load_package(tmp)  # proves it loads like a shipped one (errors name the field)
         _swap_in(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    if loaded.extra.get("lip_note"):  # what keeps its lips in order (content/lips.py)
+        notes.append(loaded.extra["lip_note"])
     return out, notes
 
 

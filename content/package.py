@@ -31,6 +31,7 @@ import numpy as np
 import trimesh
 
 from content import layout as L
+from content.lips import front_lip_faces, lip_guards
 from engine.canvas import Rect
 from engine.character import PART_ID, PARTS, SEMANTIC_POINTS, Character, SemanticAnchors
 from engine.files import FileFormatError, load_json, require
@@ -45,8 +46,6 @@ CACHE_VERSION = "1"
 CACHE_ENV = "BUILDAFACE_CACHE_DIR"
 HERE = Path(__file__).resolve().parent
 SHIPPED_DIR = HERE / "characters"
-# the lip triangles kept from turning over (engine.rig.LipSheet): those facing the front camera
-LIP_FRONT = 0.2
 GENERATOR_SOURCES = ("face.py", "geometry.py", "layout.py", "package.py")
 
 
@@ -305,8 +304,7 @@ def _generated(data: dict, folder: Path, path: Path) -> Character:
     surface = trimesh.Trimesh(arrays["ref_vertices"], arrays["ref_faces"], process=False)
     skin = SkinWeights(arrays["skin_indices"], arrays["skin_weights"], len(joints))
     seam = arrays["lip_seam"]
-    lips = arrays["parts"][mesh.faces[:, 0]] == PARTS.index("lips")
-    front = mesh.faces[lips & (mesh.face_normals[:, 2] > LIP_FRONT)]
+    front = front_lip_faces(mesh, arrays["parts"])
     rig = Rig(
         L.LAYOUT_ID,
         joints,
@@ -461,7 +459,10 @@ def _mesh_package(data: dict, folder: Path, path: Path) -> Character:
             raise FileFormatError(path, "skin_weights", f"weights for all {n} vertices")
     else:
         raise FileFormatError(path, "skin_weights", '"auto" or an .npz file name')
-    rig = Rig(layout, joints, regions, surface, skin)
+    seam = sheet = lip_note = None
+    if layout == L.LAYOUT_ID:  # the lips kept in order, as on the generated characters
+        seam, sheet, lip_note = lip_guards(mesh, parts, skin, names, neutral)
+    rig = Rig(layout, joints, regions, surface, skin, lip_seam=seam, lip_sheet=sheet)
     sem_raw = data.get("semantic", {})
     if not isinstance(sem_raw, dict):
         raise FileFormatError(path, "semantic", "an object of name → [x, y, z]")
@@ -478,6 +479,8 @@ def _mesh_package(data: dict, folder: Path, path: Path) -> Character:
     names_s = tuple(k for k in SEMANTIC_POINTS if k in positions)
     anchors = anchor_points(mesh, np.array([positions[k] for k in names_s]), names_s)
     extra = {"presets": layout == L.LAYOUT_ID}
+    if lip_note:
+        extra["lip_note"] = lip_note
     if layout != L.LAYOUT_ID:
         extra["layout_note"] = (
             f"custom layout '{layout}': the preset poses are made for {L.LAYOUT_ID} and are "

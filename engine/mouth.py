@@ -83,7 +83,7 @@ def keep_lips_apart(rig: Rig, joints: np.ndarray) -> np.ndarray:
         return joints
     up, lo = rows
     _heights(rig, joints, up, lo)
-    mouth = np.concatenate([up, lo])
+    mouth = np.concatenate([up, lo, rig.region_joints.get("jaw", [])[:1]]).astype(np.int64)
     for _ in range(4):
         moved = rig.lip_seam is not None and _seam_apart(rig, joints, mouth)
         if rig.lip_sheet is None or not _lips_unfolded(rig, joints, mouth) and not moved:

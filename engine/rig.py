@@ -38,6 +38,9 @@ class LayoutMismatch(ValueError):
 class LipSeam:
     difference: np.ndarray  # (K, J)
     gap: np.ndarray  # (K,)
+    # the render mesh's vertex indices of the pairs (K,) each, upper edge / lower edge
+    upper: np.ndarray | None = None
+    lower: np.ndarray | None = None
 
     @classmethod
     def from_vertices(cls, skin: SkinWeights, vertices, upper, lower) -> LipSeam:
@@ -45,8 +48,9 @@ class LipSeam:
         w = skin.matrix
         vertices = np.asarray(vertices, np.float64)
         diff = np.asarray((w[np.asarray(upper)] - w[np.asarray(lower)]).todense(), np.float64)
+        upper, lower = (np.asarray(i, np.int64) for i in (upper, lower))
         gap = np.maximum(vertices[upper, 1] - vertices[lower, 1], 0.0)
-        return cls(diff, gap)
+        return cls(diff, gap, upper, lower)
 
 
 @dataclass(frozen=True, eq=False)

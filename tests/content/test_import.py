@@ -223,3 +223,89 @@ def test_unknown_part_names_are_listed(boy_with_parts, tmp_path):
     names[3] = "eyeball"
     with pytest.raises(FileFormatError, match="not eyeball"):
         import_mesh(mesh_path, _setup(tmp_path, setup, parts=names), tmp_path / "pkg")
+
+
+_COMBOS = (
+    ("mouth_upper",),
+    ("mouth_lower",),
+    ("mouth_upper", "mouth_lower"),
+    ("mouth_lower", "jaw"),
+    ("mouth_upper", "mouth_lower", "jaw"),
+)
+
+
+def _random_lip_strokes(c, count, orientation, pairs):
+    """Per seeded random child stroke (tests/content/test_characters.py): the number of guarded
+    triangles turned over, and the lowest height of an upper edge vertex over its partner."""
+    from tests.content.test_characters import _child_stroke
+
+    rng = np.random.default_rng(1414)
+    a0 = orientation(c.mesh.vertices)
+    facing = np.abs(a0) > 1e-7
+    turned, gaps = [], []
+    for trial in range(count):
+        regions = _COMBOS[trial % len(_COMBOS)]
+        pv = c.posed_vertices(
+            solve(c.rig, sketch_pose(c.rig, {r: _child_stroke(rng) for r in regions}))
+        )
+        turned.append(int((facing & (np.sign(orientation(pv)) != np.sign(a0))).sum()))
+        gaps.append(float((pv[pairs[:, 0], 1] - pv[pairs[:, 1], 1]).min()) if len(pairs) else 0.0)
+    return np.array(turned), np.array(gaps)
+
+
+def test_imported_lips_never_cross_nor_turn_under_random_child_strokes(
+    boy_with_parts, tmp_path, characters
+):
+    """An artist's mesh with a lips part and a slit mouth (the boy's render mesh re-imported
+    with his parts) gets the lip guards the generated characters have (content/lips.py): its
+    seam pairs are found (all 23 of the slit's), and the same 800 seeded random child strokes
+    as on the shipped characters turn no front-facing lip triangle over and never put the
+    upper lip's edge under the lower one's. Without the guards 86 of the first 200 strokes
+    crossed the lips (by up to 0.026) and 31 turned up to 8 triangles over."""
+    import dataclasses
+
+    from tests.content.test_characters import _lip_edges, _lip_orientation
+
+    mesh_path, setup_path, _ = boy_with_parts
+    out, notes = import_mesh(mesh_path, setup_path, tmp_path / "pkg")
+    c = content.load_character(out)
+    assert c.rig.lip_sheet is not None and c.rig.lip_seam is not None
+    assert not any("lips" in n for n in notes), notes  # it has what the guards need
+    pairs = _lip_edges(characters["boy"])  # the vertex order is kept: the slit's true pairs
+    found = set(zip(c.rig.lip_seam.upper.tolist(), c.rig.lip_seam.lower.tolist(), strict=True))
+    assert all(tuple(p) in found for p in pairs.tolist()), "every slit pair is guarded"
+    turned, gaps = _random_lip_strokes(c, 800, lambda v: _lip_orientation(c, v), pairs)
+    assert turned.max() == 0, (np.nonzero(turned)[0], turned[turned > 0])
+    assert gaps.min() > -1e-4, gaps.min()
+    # the same strokes on the same mesh without the guards: they are what keeps it in order
+    bare = dataclasses.replace(c, rig=dataclasses.replace(c.rig, lip_seam=None, lip_sheet=None))
+    turned, gaps = _random_lip_strokes(bare, 200, lambda v: _lip_orientation(c, v), pairs)
+    assert (gaps < -1e-3).sum() > 20 and (turned > 0).sum() > 5
+
+
+def test_an_imported_skin_mouth_without_a_lips_part_does_not_fold(face_obj, tmp_path):
+    """A closed skin mesh with no parts (the boy's reference surface): the guard falls back to
+    the skin triangles of the mouth's box, and the notes say what a mouth that opens needs.
+    The seeded random child strokes turn none of them over."""
+    import dataclasses
+
+    from content.lips import NO_LIPS_PART, mouth_box_faces
+    from engine.rig import front_areas
+
+    mesh_path, setup_path, _ = face_obj
+    out, notes = import_mesh(mesh_path, setup_path, tmp_path / "pkg")
+    assert NO_LIPS_PART in notes
+    c = content.load_character(out)
+    assert c.extra["lip_note"] == NO_LIPS_PART
+    faces = mouth_box_faces(c.mesh, c.rig.neutral, c.rig.joint_index)
+    assert len(faces) > 30 and len(c.rig.lip_sheet.triangles) == len(faces)
+
+    def orientation(v):
+        return front_areas(np.asarray(v)[faces][:, :, :2])
+
+    turned, _ = _random_lip_strokes(c, 400, orientation, np.zeros((0, 2), int))
+    assert turned.max() == 0, (np.nonzero(turned)[0], turned[turned > 0])
+    # without it 56 of these 400 strokes turned up to 5 of them over
+    bare = dataclasses.replace(c, rig=dataclasses.replace(c.rig, lip_seam=None, lip_sheet=None))
+    turned, _ = _random_lip_strokes(bare, 400, orientation, np.zeros((0, 2), int))
+    assert (turned > 0).sum() > 20
