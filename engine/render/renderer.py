@@ -20,6 +20,7 @@ from engine.camera import Camera, framing, front, orbit
 from engine.character import PART_ID, PARTS, Character
 from engine.render import glsl
 from engine.render.context import GLUnavailable, import_moderngl, is_software
+from engine.render.lip_line import LipLine
 from engine.skinning import MAX_INFLUENCES
 
 log = logging.getLogger(__name__)
@@ -85,6 +86,7 @@ SHADOW_TINT = (0.74, 0.66, 0.80)  # shadows lean cool and violet, as in cartoons
 KEY_LIGHT = (-0.45, 0.55, 0.70)  # view space: from the upper left, in front
 FILL_LIGHT = (0.7, -0.1, 0.6)
 SKINNING_MODES = ("auto", "gpu", "cpu")
+GL_MULTISAMPLE = 0x809D  # (moderngl has no flag for it)
 CREASE = (0.025, 0.05)  # depth-Laplacian thresholds for crease lines, in head sizes
 
 
@@ -388,6 +390,11 @@ class Renderer:
         self._vbo_static = ctx.buffer(static.tobytes())
         self._ibo = ctx.buffer(faces_new.tobytes())
         self._buffers = [self._vbo_pos, self._vbo_static, self._ibo]
+        self._lip = LipLine(character)  # the line where the lips meet (lip_line.py)
+        if self._lip.count:
+            self._vbo_lip = ctx.buffer(reserve=self._lip.count * 12, dynamic=True)
+            self._vbo_lip_static = ctx.buffer(self._lip.static_rows().tobytes())
+            self._buffers += [self._vbo_lip, self._vbo_lip_static]
         self._posed_key = None  # offsets currently in the position buffer (CPU path)
         self._joints = self._neutral.copy()
         self._offsets = np.zeros((self._max_joints, 3), np.float32)
@@ -459,7 +466,7 @@ class Renderer:
         key = (name, gpu, highlight)
         vao = self._vaos.get(key)
         if vao is None:
-            prog = self._program(name, gpu, highlight)
+            prog = self._program("toon" if name == "lip" else name, gpu, highlight)
             ibo = self._ibo
             if name == "feedback":
                 content = [
@@ -482,9 +489,12 @@ class Renderer:
                     f if a in prog else skip[a] for a, f in zip(static, layout, strict=True)
                 )
                 used = [a for a in static if a in prog]
-                content = [(self._vbo_pos, "3f", "in_pos")]
+                lip = name == "lip"  # the toon program on the lip line's own buffers
+                content = [(self._vbo_lip if lip else self._vbo_pos, "3f", "in_pos")]
                 if used:
-                    content.append((self._vbo_static, fmt, *used))
+                    content.append((self._vbo_lip_static if lip else self._vbo_static, fmt, *used))
+                if lip:
+                    ibo = None
             vao = self.ctx.vertex_array(prog, content, index_buffer=ibo)
             self._vaos[key] = vao
         return vao
@@ -586,9 +596,36 @@ class Renderer:
         vao = self._vao("toon", self.skinning == "gpu", highlight is not None)
         self._uniforms(vao.program, camera, flip, highlight, target.size)
         vao.render(mgl.TRIANGLES)
+        if self._lip.count:
+            self._lip_pass(target, camera, flip, highlight is not None)
         ctx.scissor = None
         ctx.front_face = "ccw"
         target.resolve_scene(ctx)
+
+    def _lip_pass(self, target: _Target, camera: Camera, flip: bool, highlight: bool) -> None:
+        """The line where the lips meet (lip_line.py), after the lips and a hair in front of
+        them: whole pixels (no MSAA, so no fractional ink codes along it), as wide as the
+        supersampling factor (the ink pass taps that far: a thinner line fell between its
+        taps and came out striped)."""
+        points = self._lip.segments(self._joints - self._neutral, camera, target.scale)
+        if not len(points):
+            return
+        self._vbo_lip.write(points.tobytes())
+        lip = self._vao("lip", self.skinning == "gpu", highlight)
+        proj = camera.proj
+        if flip:
+            proj = np.diag([1.0, -1.0, 1.0, 1.0]) @ proj
+        mvp = proj @ camera.view
+        w, h = target.size
+        self.ctx.disable_direct(GL_MULTISAMPLE)
+        for dx in range(target.scale):
+            for dy in range(target.scale):
+                shift = np.eye(4)
+                shift[0, 3], shift[1, 3] = 2.0 * dx / w, 2.0 * dy / h
+                self._set(lip.program, "u_mvp", np.ascontiguousarray((shift @ mvp).T, np.float32))
+                lip.render(self.moderngl.LINES, vertices=len(points))
+        self.ctx.enable_direct(GL_MULTISAMPLE)
+        self._set(lip.program, "u_mvp", np.ascontiguousarray(mvp.T, np.float32))
 
     def _ink_pass(
         self,

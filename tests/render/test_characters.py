@@ -167,3 +167,56 @@ def test_nearly_closed_lips_show_no_ink_specks(ctx, shipped, cid):
         assert dark[0] > dark[1] + 150, (cid, dark)
     finally:
         r.release()
+
+
+def _mouth_line_gaps(img, camera, character, joints) -> tuple[int, float]:
+    """Along the middle of the mouth (halfway between the lips' posed edges, column by column
+    from corner to corner): the longest run of columns with no dark pixel within a pixel of
+    that middle, and the widest slit between the edges (pixels)."""
+    seam = character.rig.lip_seam
+    pv = character.posed_vertices(joints)
+    up = camera.project(pv[seam.upper])[:, :2]
+    lo = camera.project(pv[seam.lower])[:, :2]
+    order = np.argsort(up[:, 0])
+    up, lo = up[order], lo[order]
+    dark = img[..., :3].astype(int).sum(axis=2) < 250
+    run = worst = 0
+    for x in range(int(np.ceil(up[0, 0])), int(np.floor(up[-1, 0])) + 1):
+        mid = 0.5 * (np.interp(x, up[:, 0], up[:, 1]) + np.interp(x, lo[:, 0], lo[:, 1]))
+        y = int(round(mid))
+        run = 0 if dark[y - 1 : y + 2, x].any() else run + 1
+        worst = max(worst, run)
+    return worst, float(np.linalg.norm(up - lo, axis=1).max())
+
+
+def test_a_nearly_closed_mouth_is_one_continuous_line(ctx, shipped):
+    """The contact sheet's stills (220 px, 4× MSAA, 2× supersampled): a barely open mouth
+    (anger on Leo and Blu, sadness on Blu) was a dashed line, the slit's dark interior caught
+    by pixel centres at some columns only. engine/render/lip_line.py draws the lips' meeting
+    line where they are closer than 2.5 px: along the middle of every nearly closed mouth, on
+    every character and preset, no gap wider than one pixel between the seam's ends."""
+    from content.presets import EMOTIONS, preset_pose
+    from engine.render import Renderer, portrait_camera
+
+    closed = []
+    for cid in IDS:
+        c = shipped[cid]
+        r = Renderer(ctx, c, size=(220, 220), samples=4, supersample=2)
+        try:
+            cam = portrait_camera(r.bounds, "front", 220, 220, zoom=1.3)
+            for name in ("neutral", *EMOTIONS):
+                pose = Pose() if name == "neutral" else preset_pose(c.rig, name)
+                j = solve(c.rig, pose)
+                gaps, slit = _mouth_line_gaps(r.render(j, cam, background=BG), cam, c, j)
+                if slit < 2.5:
+                    closed.append((cid, name))
+                    assert gaps <= 1, (cid, name, gaps)
+            if cid == "boy":  # without the line, Leo's anger was dashed
+                line, r._lip.count = r._lip.count, 0
+                j = solve(c.rig, preset_pose(c.rig, "anger"))
+                assert _mouth_line_gaps(r.render(j, cam, background=BG), cam, c, j)[0] > 1
+                r._lip.count = line
+        finally:
+            r.release()
+    assert {("boy", "anger"), ("blu", "anger"), ("blu", "sadness")} <= set(closed), closed
+    assert len(closed) >= 10, closed
