@@ -35,6 +35,7 @@ class SourceState(enum.Enum):
     LOST = "camera lost"  # it delivered frames, then stopped (unplugged); reconnecting
     ENDED = "ended"  # a file, folder or still has no more frames
     CLOSED = "closed"
+    TROUBLE = "camera trouble"  # the game's analysis thread stopped on an unexpected error
 
     @property
     def message(self) -> str:
@@ -49,6 +50,7 @@ _MESSAGES = {
     SourceState.LOST: "The camera was disconnected. Plug it back in and we will carry on.",
     SourceState.ENDED: "No more pictures.",
     SourceState.CLOSED: "",
+    SourceState.TROUBLE: "Something went wrong with the camera. Go back and try again.",
 }
 
 

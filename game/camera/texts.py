@@ -14,6 +14,7 @@ CAMERA_TEXT = {
     "camera lost": N_("The camera went away. Plug it back in and we carry on."),
     "ended": N_("The camera went away. Plug it back in and we carry on."),
     "closed": N_("The camera is off."),
+    "camera trouble": N_("Something went wrong with the camera. Go back and try again."),
 }
 FACE_TEXT = {
     "no face": N_("I can't see you. Come in front of the camera!"),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import atexit
 import logging
+import sys
 import threading
 import time
 import weakref
@@ -21,6 +22,27 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 _LIVE: weakref.WeakSet = weakref.WeakSet()  # running workers, stopped at exit
+
+# CPython hands the GIL to a waiting thread only every 5 ms by default: while the analysis
+# thread runs Python, each call of the UI thread that releases the GIL (a blit, a numpy or
+# OpenCV call, the solve's sparse algebra) waited up to that long to get it back. While an
+# analysis thread runs the interval is 1 ms (docs/become.md, Speed).
+SWITCH_S = 0.001
+_switch = {"threads": 0, "previous": None}
+_switch_lock = threading.Lock()
+
+
+def _fast_switch(on: bool) -> None:
+    with _switch_lock:
+        if on:
+            if _switch["threads"] == 0:
+                _switch["previous"] = sys.getswitchinterval()
+                sys.setswitchinterval(min(SWITCH_S, _switch["previous"]))
+            _switch["threads"] += 1
+        elif _switch["threads"] > 0:
+            _switch["threads"] -= 1
+            if _switch["threads"] == 0 and _switch["previous"] is not None:
+                sys.setswitchinterval(_switch["previous"])
 
 
 @atexit.register
@@ -66,15 +88,29 @@ class AnalysisWorker:
         self.process_ms: deque[float] = deque(maxlen=240)
         self.errors = 0
         self.failed: str | None = None
+        self.trouble: str | None = None  # an unexpected error stopped the analysis
         self._thread = None
+        self._switching = False
         if threaded:
             self._thread = threading.Thread(target=self._run, name="analysis", daemon=True)
             _LIVE.add(self)
+            _fast_switch(True)
+            self._switching = True
             self._thread.start()
 
     @property
     def state(self):
+        """The source's state; ``SourceState.TROUBLE`` once an unexpected error stopped the
+        analysis (the camera modes then say so kindly instead of freezing)."""
+        if self.trouble is not None:
+            from analysis.frames import SourceState
+
+            return SourceState.TROUBLE
         return self.source.state
+
+    def _stopped(self, exc: BaseException) -> None:
+        log.error("face analysis stopped by an unexpected error", exc_info=exc)
+        self.trouble = f"{type(exc).__name__}: {exc}"
 
     @property
     def ready(self) -> bool:
@@ -99,7 +135,18 @@ class AnalysisWorker:
         return True
 
     def pump(self, t: float | None = None) -> bool:
-        """Read and analyse one frame (the caller's thread); True when one was analysed."""
+        """Read and analyse one frame (the caller's thread); True when one was analysed.
+        An unexpected error (a bug, a source raising something odd) is logged and stops the
+        analysis: ``state`` is then ``SourceState.TROUBLE``."""
+        if self.trouble is not None:
+            return False
+        try:
+            return self._pump(t)
+        except Exception as exc:  # never a frozen camera mode: logged, then said kindly
+            self._stopped(exc)
+            return False
+
+    def _pump(self, t: float | None) -> bool:
         if not self._ensure():
             return False
         try:
@@ -124,10 +171,16 @@ class AnalysisWorker:
         return True
 
     def _run(self) -> None:
+        try:
+            self._loop()
+        except Exception as exc:  # the thread must not die silently (a frozen avatar)
+            self._stopped(exc)
+
+    def _loop(self) -> None:
         period = 1.0 / self.max_fps if self.max_fps else 0.0
         if not self._ensure():
             return
-        while not self._stop.is_set():
+        while not self._stop.is_set() and self.trouble is None:
             began = time.perf_counter()
             if not self.pump():
                 self._stop.wait(0.004)
@@ -161,6 +214,9 @@ class AnalysisWorker:
     def close(self) -> None:
         self._stop.set()
         _LIVE.discard(self)
+        if self._switching:
+            self._switching = False
+            _fast_switch(False)
         if self._thread is not None:
             self._thread.join(timeout=5.0)
         try:

@@ -233,3 +233,84 @@ def test_closing_the_app_stops_the_analysis_thread(make_app):
     app.close()
     assert not thread.is_alive()
     assert scene._closed
+
+
+class _Breaks:
+    """A source that delivers a few frames, then raises what no source should (a bug)."""
+
+    def __init__(self, frames, after: int) -> None:
+        from analysis.frames import SourceState
+
+        self.frames, self.after, self.reads = frames, after, 0
+        self.state = SourceState.OK
+
+    def read(self):
+        self.reads += 1
+        if self.reads > self.after:
+            raise TypeError("'NoneType' object is not subscriptable")
+        return self.frames[(self.reads - 1) % len(self.frames)]
+
+    def close(self) -> None:
+        pass
+
+
+def test_an_unexpected_error_in_the_analysis_thread_is_logged_and_said_kindly(bapp, caplog):
+    """The analysis thread dying on an unexpected error must not leave a frozen avatar: the
+    error is logged with its traceback, the scene says so kindly and the avatar eases to
+    neutral (the real thread here)."""
+    import logging
+    import time
+
+    from analysis.frames import SourceState
+    from game.scenes.become import BecomeScene
+
+    faces = [np.full((480, 640, 3), 120, np.uint8)] * 2
+    caplog.set_level(logging.ERROR, logger="game.camera.worker")
+    scene = bapp.push(BecomeScene(bapp, calibrate=False, source=_Breaks(faces, after=3),
+                                  analyzer_factory=lambda: _Analyzer()))  # fmt: skip
+    end = time.monotonic() + 10
+    while scene.worker._thread.is_alive() and time.monotonic() < end:
+        time.sleep(0.01)
+    assert not scene.worker._thread.is_alive()  # it stopped...
+    assert scene.worker.seq == 3  # after the three good frames
+    assert scene.worker.state is SourceState.TROUBLE
+    records = [r for r in caplog.records if r.name == "game.camera.worker"]
+    assert records and records[0].exc_info[0] is TypeError  # ...and said why, with the trace
+    scene.performer.target = scene.performer.pose = _smile(scene)  # the avatar was smiling
+    run(bapp, 3)
+    assert scene.stage == "camera"
+    assert scene.status_text() == "Something went wrong with the camera. Go back and try again."
+    assert not scene.record_button.visible
+    run(bapp, 120)  # 2 s: eased back to its calm face, not frozen in the smile
+    assert scene.performer.at_rest
+    bapp.step(DT)  # drawing the card never fails
+
+
+def test_an_unexpected_error_stops_a_pumped_worker_too():
+    """The same without a thread (tests and the photo path pump frames by hand)."""
+    from analysis.frames import SourceState
+    from game.camera.worker import AnalysisWorker
+
+    faces = [np.full((480, 640, 3), 120, np.uint8)]
+    worker = AnalysisWorker(_Breaks(faces, after=1), _Analyzer(), threaded=False)
+    assert worker.pump(0.0) and worker.state is SourceState.OK
+    assert not worker.pump(0.1) and worker.state is SourceState.TROUBLE
+    assert "TypeError" in worker.trouble
+    assert not worker.pump(0.2) and worker.seq == 1  # it stays stopped
+
+
+class _Analyzer:
+    """Analyses nothing: every frame has no face (the worker only needs ``process``)."""
+
+    neutral = None
+
+    def process(self, frame, t):
+        from analysis.pipeline import FrameResult, Gate
+
+        return FrameResult(Gate.NO_FACE, t)
+
+
+def _smile(scene):
+    from game.camera.match import preset_poses
+
+    return preset_poses(scene.app)["joy"]
