@@ -12,21 +12,20 @@
   kind card (the camera reconnects on its own); the photo mode stays one tap away.
 
 Attempts (target, scores over time, time to success) go through ``app.event_log``
-(game.camera.attempts.AttemptLog)."""
+(game.camera.attempts.AttemptLog). The scene wires widgets to its parts: the round (target,
+attempt, held match, score and hint: mirror_round.py), the panels beside the avatar
+(mirror_panels.py) and the celebration (game/widgets/stars.py)."""
 
 from __future__ import annotations
 
 import logging
-import math
 
-import numpy as np
 import pygame
 
 from game.avatar_view import AvatarView
-from game.camera.attempts import PRESET_EMOTION, AttemptLog, match_threshold
+from game.camera.attempts import match_threshold
 from game.camera.calibration import CalibrationStep
-from game.camera.hints import choose_hint
-from game.camera.match import HoldMatch, avatar_features, preset_poses, star_thresholds
+from game.camera.match import avatar_features, preset_poses, star_thresholds
 from game.camera.source import make_analyzer, open_camera, source_ok
 from game.camera.targets import default_targets
 from game.camera.texts import camera_message, choice_text, face_message
@@ -36,20 +35,14 @@ from game.input import Pointer
 from game.scenes.base import UIScene
 from game.scenes.character_select import load_characters
 from game.scenes.face_editor import fit_pose
+from game.scenes.mirror_panels import Preview, draw_calm, draw_hint
+from game.scenes.mirror_round import MirrorRound
 from game.widgets import theme
-from game.widgets.camera_view import (
-    draw_card,
-    draw_face_ring,
-    draw_ring,
-    draw_wrapped,
-    frame_surface,
-)
-from game.widgets.icons import icon
+from game.widgets.camera_view import draw_card
 from game.widgets.meter import Meter
+from game.widgets.stars import Stars
 
 log = logging.getLogger(__name__)
-
-CELEBRATE_S = 3.0
 
 
 class MirrorScene(UIScene):
@@ -73,7 +66,6 @@ class MirrorScene(UIScene):
         self.character = self.chars.get(cid) if cid else None
         self.targets = list(targets) if targets is not None else default_targets(app)
         self.index = 0
-        self.match = HoldMatch(match_threshold(app) if threshold is None else threshold)
         self.view = AvatarView(app, self.character, (512, 512)) if self.character else None
         self.features = self._avatar_features(app)
         self.calibrate = calibrate
@@ -83,18 +75,18 @@ class MirrorScene(UIScene):
             threaded=threaded,
         )
         self.calibration = CalibrationStep(app, self.worker, "mirror", enabled=calibrate)
-        self.celebrate = 0.0
-        self.stars: list[list[float]] = []  # [x, y, speed, phase, size]
-        self.attempt: AttemptLog | None = None
-        self.score = None
-        self.hint = None  # game.camera.hints.Hint: the one change that matters most now
-        self.target = None  # analysis Target of the pose on screen
+        self.round = MirrorRound(
+            app,
+            self.character,
+            self.features,
+            self.worker,
+            match_threshold(app) if threshold is None else threshold,
+        )
+        self.celebration = Stars()
+        self.preview = Preview()
         self.result = None
         self._seen = 0
-        self._preview: pygame.Surface | None = None
-        self._preview_seq = -1
         self._camera_state = None
-        self._joints = None
         self._calm_joints = None  # the avatar's calm face, shown while the child makes one
         self._closed = False
         self.message = ""
@@ -125,15 +117,24 @@ class MirrorScene(UIScene):
     def shown_joints(self):
         """The avatar's pose on screen: its calm face while the child makes one, else the
         target."""
-        return self._calm_joints if self.stage == "calibrate" else self._joints
+        return self._calm_joints if self.stage == "calibrate" else self.round.joints
+
+    # the round's state, as the scene's (tests and the meter read it here)
+    attempt = property(lambda self: self.round.attempt)
+    score = property(lambda self: self.round.score)
+    hint = property(lambda self: self.round.hint)
+    target = property(lambda self: self.round.target)
+    match = property(lambda self: self.round.match)
+    _joints = property(lambda self: self.round.joints)
+    celebrate = property(lambda self: self.celebration.left)
 
     @property
     def threshold(self) -> float:
-        return self.match.threshold
+        return self.round.match.threshold
 
     @threshold.setter
     def threshold(self, value: float) -> None:
-        self.match.threshold = float(value)
+        self.round.match.threshold = float(value)
 
     # --- layout ---------------------------------------------------------------------------
     def build(self) -> None:
@@ -255,9 +256,7 @@ class MirrorScene(UIScene):
         self.skip_button.toggled = self.calibration.refusals >= 2  # a grown-up may help
         self.redo_button.visible = self.stage in ("play", "celebrate")
         self.next_button.visible = not (calibrating or no_camera) and len(self.targets) > 1
-        self.next_button.toggled = self.celebrate > 0 or (
-            self.attempt is not None and self.attempt.time_to_success is not None
-        )
+        self.next_button.toggled = self.celebration.active or self.round.done
 
     # --- targets and attempts -------------------------------------------------------------
     @property
@@ -269,38 +268,15 @@ class MirrorScene(UIScene):
             return
         self.index = int(i) % len(self.targets)
         name, pose = self.targets[self.index]
-        if self.character is not None:
-            from engine.solve import solve
-
-            self._joints = solve(self.character.rig, fit_pose(self.character.rig, pose))
-        self.target = None
-        if self.features is not None and self._joints is not None:
-            target = self.features.target_joints(self._joints, name)
-            self.target = target
-            self.worker.control(lambda a: a.set_target(target))
-        self._end_attempt("abandoned")
-        self.attempt = None
-        if self.calibrated:  # the attempt starts when the target appears
-            self._begin_attempt()
-        self.match.reset()
-        self.celebrate = 0.0
-        self.stars = []
+        # the attempt starts when the target appears (after the calm face)
+        self.round.set_target(name, pose, started=self.calibrated)
+        self.celebration.stop()
         self._sync()
-
-    def _begin_attempt(self) -> None:
-        name = self.target_name
-        self.attempt = AttemptLog(self.app, "mirror", name, PRESET_EMOTION.get(name)).begin(
-            self.app.time
-        )
 
     def redo_calibration(self) -> None:
         """A grown-up's button: make the calm face again; the target waits until it is done."""
-        self._end_attempt("abandoned")
-        self.attempt = None
-        self.score = None
-        self.celebrate = 0.0
-        self.stars = []
-        self.match.reset()
+        self.round.abandon()
+        self.celebration.stop()
         self.calibration.redo()
         self._sync()
 
@@ -316,15 +292,9 @@ class MirrorScene(UIScene):
 
     def skip_calibration(self) -> None:
         self.calibration.skip()  # the fitted prior neutral is used
-        if self.attempt is None:
-            self._begin_attempt()
+        if self.round.attempt is None:
+            self.round.begin()
         self._sync()
-
-    def _end_attempt(self, status: str) -> None:
-        if self.attempt is not None and not self.attempt.ended:
-            self.attempt.end(
-                self.app.time, status if self.attempt.time_to_success is None else "done"
-            )
 
     # --- lifecycle ------------------------------------------------------------------------
     def leave(self) -> None:
@@ -335,7 +305,7 @@ class MirrorScene(UIScene):
         if self._closed:
             return
         self._closed = True
-        self._end_attempt("abandoned")
+        self.round.end("abandoned")
         self.worker.close()
 
     def back(self) -> None:
@@ -356,7 +326,7 @@ class MirrorScene(UIScene):
             return "starting"
         if not self.calibrated:
             return "calibrate"
-        if self.celebrate > 0:
+        if self.celebration.active:
             return "celebrate"
         return "play"
 
@@ -376,7 +346,9 @@ class MirrorScene(UIScene):
         if fresh and result is not None:
             self._on_result(result)
         if self.stage in ("play", "celebrate"):
-            self._hold(dt)
+            face_ok = self.result is not None and self.result.gate.value == "ok"
+            if self.round.hold(dt, face_ok):
+                self.start_celebration()
         stage = self.stage
         if stage in ("play", "celebrate") and self.score is not None:
             self.meter.set_scores(self.score.areas, self.score.overall)
@@ -385,64 +357,20 @@ class MirrorScene(UIScene):
         ):
             self.meter.wait("")  # nothing to measure: the bars rest, never a low score
         self.meter.update(dt)
-        if self.celebrate > 0:
-            self.celebrate = max(0.0, self.celebrate - dt)
-            for s in self.stars:
-                s[1] -= s[2] * dt
-                s[3] += dt
-            self.stars = [s for s in self.stars if s[3] < CELEBRATE_S]
+        self.celebration.update(dt)
         self._sync()
 
     def _on_result(self, result) -> None:
         if not self.calibration.done:
-            self.score = None
+            self.round.score = None
             if self.calibration.observe(result):
-                self._begin_attempt()  # the target appears now: its attempt starts now
+                self.round.begin()  # the target appears now: its attempt starts now
             return  # this frame was the calm face, not a try at the target
-        if result.gate.value != "ok" or result.score is None:
-            self.score = None
-            self.hint = None
-            return
-        self.score = result.score
-        self.hint = self._choose_hint(result.score)
-        if self.attempt is not None:
-            self.attempt.score(self.app.time, result.score)
-
-    def _choose_hint(self, score):
-        """The hint for ``score`` against the target on screen (game.camera.hints)."""
-        from analysis.features import FEATURES, MIRROR
-
-        if self.target is None:
-            return None
-        target = np.asarray(self.target.relative)[list(MIRROR)]  # the child's own sides
-        return choose_hint(score.differences, dict(zip(FEATURES, target, strict=True)), mirror=True)
-
-    def _hold(self, dt: float) -> None:
-        face_ok = self.result is not None and self.result.gate.value == "ok"
-        overall = None if self.score is None else self.score.overall
-        reached = self.match.update(dt, overall, face_ok)
-        done = self.attempt is not None and self.attempt.time_to_success is not None
-        if reached and not done and self.attempt is not None:
-            self.attempt.score(self.app.time, self.score, force=True)
-            self.attempt.success(self.app.time)
-            self.attempt.end(self.app.time)
-            self.start_celebration()
+        self.round.observe(result)
 
     def start_celebration(self) -> None:
-        self.celebrate = CELEBRATE_S
         self.app.sounds.play("save")
-        rng = np.random.default_rng(self.index)
-        r = self.avatar_rect
-        self.stars = [
-            [
-                r.x + r.w * float(rng.uniform(0.08, 0.92)),
-                r.bottom - r.h * float(rng.uniform(0.0, 0.25)),
-                float(rng.uniform(60, 140)) * self.s,
-                -float(rng.uniform(0.0, 0.8)),
-                float(rng.uniform(26, 46)) * self.s,
-            ]
-            for _ in range(14)
-        ]
+        self.celebration.start(self.avatar_rect, self.index, self.s)
 
     # --- texts ----------------------------------------------------------------------------
     def status_text(self) -> str:
@@ -458,7 +386,7 @@ class MirrorScene(UIScene):
             return face_message(r.gate)
         if stage == "calibrate":
             return self.calibration.message()
-        if stage == "celebrate" or (self.attempt is not None and self.attempt.time_to_success):
+        if stage == "celebrate" or self.round.done:
             return _("You did it!")
         if self.score is None:
             return _("Copy the face!")
@@ -500,78 +428,23 @@ class MirrorScene(UIScene):
             draw_card(surface, ar.inflate(-40, -200), _("No characters to play with."), "face")
         if self.stage == "celebrate":  # a steady golden frame (no flashing)
             pygame.draw.rect(surface, theme.GLOW, ar.inflate(8, 8), width=5, border_radius=26)
-        self._draw_preview(surface)
-        if self.stage == "calibrate":
-            self._draw_calm(surface)
+        stage, status = self.stage, self.status_text()
+        self.preview.draw(
+            surface,
+            self.preview_rect,
+            self.worker,
+            stage,
+            self.result,
+            status,
+            self.calibration,
+            self.s,
+        )
+        if stage == "calibrate":
+            draw_calm(surface, self.calm_rect, self.calibration, status,
+                      self.skip_button.rect.left, self.s)  # fmt: skip
         else:
             self.meter.draw(surface)
-            self._draw_hint(surface)
+            done = stage == "celebrate" or self.round.done
+            draw_hint(surface, self.hint_rect, done, status, self.next_button.rect.w, self.s)
         self.ui.draw(surface)
-        for x, y, _speed, phase, size in self.stars if self.celebrate > 0 else ():
-            if phase < 0:
-                continue
-            alpha = int(255 * max(0.0, min(1.0, phase / 0.4, (CELEBRATE_S - phase) / 0.8)))
-            img = icon("star", int(size), (246, 196, 92)).copy()
-            img.set_alpha(alpha)
-            dx = math.sin(phase * 2.0 + x) * 10 * self.s
-            surface.blit(img, img.get_rect(center=(x + dx, y)))
-
-    def _draw_preview(self, surface) -> None:
-        pr = self.preview_rect
-        seq, frame, _result = self.worker.latest()
-        stage = self.stage
-        if stage in ("camera", "unavailable") or frame is None:
-            icon_name = "camera" if stage != "unavailable" else "face"
-            draw_card(surface, pr, self.status_text(), icon_name, self.s)
-            return
-        if seq != self._preview_seq or self._preview is None:
-            self._preview = frame_surface(frame, pr.size, mirrored=True)
-            self._preview_seq = seq
-        surface.blit(self._preview, pr)
-        r = self.result
-        if r is not None and r.gate.value != "ok":
-            veil = pygame.Surface(pr.size, pygame.SRCALPHA)
-            veil.fill((251, 249, 243, 150))
-            surface.blit(veil, pr)
-            img = icon("person", self.px(84), theme.ACCENT)
-            surface.blit(img, img.get_rect(center=(pr.centerx, pr.centery - self.px(24))))
-            draw_wrapped(surface, face_message(r.gate), pr.inflate(-24, 0),
-                         pr.centery + self.px(48), self.s, 28)  # fmt: skip
-        elif stage == "calibrate" and r is not None and r.face is not None:
-            draw_face_ring(surface, pr, frame, r.face.box, self.calibration.progress,
-                           self.px(7))  # fmt: skip
-
-    def _draw_calm(self, surface) -> None:
-        """The calm-face step where the meter and the hint will be: a big ring that fills
-        while the child holds still, and what to do, in a few words."""
-        cr = self.calm_rect
-        theme.rounded(surface, cr, theme.PANEL, 22, border=2, shadow=True)
-        step = self.calibration
-        radius = min(cr.h * 0.3, self.px(78))
-        centre = (cr.x + self.px(24) + radius, cr.centery)
-        refused = step.state == "refused"
-        draw_ring(surface, centre, radius, step.progress, self.px(12),
-                  color=theme.PEACH if refused else theme.ACCENT)  # fmt: skip
-        img = icon("face_neutral", int(radius * 1.1), theme.ACCENT)
-        surface.blit(img, img.get_rect(center=centre))
-        left = int(centre[0] + radius + self.px(24))
-        right = self.skip_button.rect.left - self.px(12)
-        text_rect = pygame.Rect(left, cr.y, right - left, cr.h)
-        draw_wrapped(surface, self.status_text(), text_rect, cr.centery, self.s, 34)
-
-    def _draw_hint(self, surface) -> None:
-        hr = self.hint_rect
-        stage = self.stage
-        done = stage == "celebrate" or (
-            self.attempt is not None and self.attempt.time_to_success is not None
-        )
-        ic = "star" if done else "face"
-        isz = min(hr.h - self.px(20), self.px(64))
-        col = (246, 196, 92) if done else theme.ACCENT
-        img = icon(ic, isz, col)
-        surface.blit(img, img.get_rect(midleft=(hr.x + self.px(14), hr.centery)))
-        right = hr.right - (self.next_button.rect.w + self.px(20))
-        text_rect = pygame.Rect(
-            hr.x + isz + self.px(24), hr.y, right - hr.x - isz - self.px(24), hr.h
-        )
-        draw_wrapped(surface, self.status_text(), text_rect, hr.centery, self.s, 32)
+        self.celebration.draw(surface, self.s)
