@@ -607,9 +607,7 @@ class Renderer:
         them: whole pixels (no MSAA, so no fractional ink codes along it), as wide as the
         supersampling factor (the ink pass taps that far: a thinner line fell between its
         taps and came out striped)."""
-        points = self._lip.segments(self._joints - self._neutral, camera, target.scale)
-        if not len(points):
-            return
+        points = self._lip.segments(self._joints - self._neutral, camera)
         self._vbo_lip.write(points.tobytes())
         lip = self._vao("lip", self.skinning == "gpu", highlight)
         proj = camera.proj

@@ -193,7 +193,8 @@ def test_a_nearly_closed_mouth_is_one_continuous_line(ctx, shipped):
     """The contact sheet's stills (220 px, 4× MSAA, 2× supersampled): a barely open mouth
     (anger on Leo and Blu, sadness on Blu) was a dashed line, the slit's dark interior caught
     by pixel centres at some columns only. engine/render/lip_line.py draws the lips' meeting
-    line where they are closer than 2.5 px: along the middle of every nearly closed mouth, on
+    line from corner to corner: along the middle of every nearly closed mouth (the slit under
+    2.5 px), on
     every character and preset, no gap wider than one pixel between the seam's ends."""
     from content.presets import EMOTIONS, preset_pose
     from engine.render import Renderer, portrait_camera
