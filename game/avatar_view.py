@@ -204,6 +204,31 @@ class AvatarView:
                 self._make_renderer()
         self._key = None
 
+    def shift_bound_px(self, a: np.ndarray, b: np.ndarray) -> float:
+        """An upper bound of how far any vertex of the avatar moves on screen, in pixels of
+        this view's render, between joint positions ``a`` and ``b`` (J, 3), for the current
+        camera (docs/become.md, Speed). A skinned vertex moves by its weights' combination of
+        the joints' moves, so at most (the largest weight sum) × (the largest joint move) =
+        m; a move m at depth z shifts its projection by at most f·m·(1 + t)/(z − m) pixels,
+        with f the focal length in pixels, t the tangent of the view's half diagonal and z
+        the depth of the head's bounding sphere's nearest point."""
+        step = float(np.linalg.norm(np.asarray(a, np.float64) - b, axis=1).max(initial=0.0))
+        if step == 0.0:
+            return 0.0
+        camera = self.camera
+        w, h = camera.width, camera.height
+        fx, fy = camera.proj[0, 0], camera.proj[1, 1]
+        bounds = np.asarray(self.character.mesh.bounds, np.float64)
+        centre = bounds.mean(axis=0)
+        radius = np.linalg.norm(bounds[1] - bounds[0]) / 2
+        move = _max_weight_sum(self.character) * step
+        near = np.linalg.norm(camera.eye - centre) - radius - move
+        if near <= 0:
+            return float("inf")
+        focal = max(fx * w / 2, fy * h / 2)
+        tangent = float(np.hypot(1 / fx, 1 / fy))
+        return float(focal * move * (1 + tangent) / near)
+
     # --- pixels -----------------------------------------------------------------------------
     def _gl_safe(self, method: str, *args, **kwargs):
         """``self._renderer.method(...)``; when a GL call fails (a lost context) the App makes
@@ -267,6 +292,21 @@ class AvatarView:
             )
         img = self._gl_safe("thumbnail", np.asarray(joints, np.float64), (2 * w, 2 * h))
         return rgba_to_surface(crop_to_content(img, w / h))
+
+
+def _max_weight_sum(character) -> float:
+    """The largest sum of one vertex's skin weights (at most 1 for a standard rig)."""
+    cached = _WEIGHT_SUMS.get(id(character))
+    if cached is None or cached[0] is not character:
+        skin = character.rig.skin
+        total = 1.0
+        if skin is not None:
+            total = float(np.abs(np.asarray(skin.weights, np.float64)).sum(axis=1).max())
+        cached = _WEIGHT_SUMS[id(character)] = (character, max(total, 1e-12))
+    return cached[1]
+
+
+_WEIGHT_SUMS: dict[int, tuple] = {}
 
 
 def crop_to_content(img: np.ndarray, aspect: float = 1.0, margin: float = 0.06) -> np.ndarray:

@@ -22,7 +22,6 @@ import math
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import pygame
 
 from game.avatar_view import AvatarView
@@ -66,7 +65,7 @@ class BecomeView(AvatarView):
         return cam.orbit(target, distance * self.zoom * max(1.0, h / w), self.yaw, self.pitch, w, h)
 
 
-SUBPIXEL = 3e-4  # of the head's size: about a quarter of a pixel in the avatar's render
+VISIBLE_PX = 0.25  # a new pose moving no vertex further than this on screen is not re-rendered
 RENDER_FRACTION = 0.78  # the avatar's render square, as a share of its panel's shorter side
 
 
@@ -424,11 +423,12 @@ class BecomeScene(UIScene):
             self._draw_record_ring(surface)
 
     def _joints_to_draw(self):
-        """The performer's joints, unless they moved less than a quarter of a pixel since the
-        last render (a still face costs no render; the avatar on screen is that pose)."""
+        """The performer's joints, unless no vertex would move on screen by VISIBLE_PX or more
+        since the last render (``AvatarView.shift_bound_px``, a bound: a still face costs no
+        render, and the avatar on screen is that pose within a quarter of a pixel)."""
         joints = self.performer.joints
         drawn = self._drawn
-        if drawn is not None and np.abs(joints - drawn).max() < SUBPIXEL * self.character.rig.size:
+        if drawn is not None and self.view.shift_bound_px(joints, drawn) < VISIBLE_PX:
             return drawn
         self._drawn = joints
         return joints

@@ -362,3 +362,47 @@ def test_a_pose_prepared_on_the_analysis_thread_is_the_pose_observe_makes():
 def moved_joint(performer, name):
     rig = performer.rig
     return performer.joints[rig.joint_index[name]] - rig.neutral[rig.joint_index[name]]
+
+
+def test_the_shift_bound_holds_and_an_invisible_change_is_not_rendered_again(bapp):
+    """VISIBLE_PX: a new pose that moves no vertex by a quarter of a pixel on screen is not
+    re-rendered. The bound (AvatarView.shift_bound_px) is at least the largest projected vertex
+    move (checked against the real projection), and it is tight enough to matter."""
+    from analysis.frames import StillSource
+    from game.scenes.become import VISIBLE_PX
+
+    scene = become(bapp, StillSource(np.full((480, 640, 3), 150, np.uint8), repeat=True),
+                   calibrate=False)  # fmt: skip
+    view, ch = scene.view, scene.character
+    rest = ch.rig.neutral
+    camera = view.camera
+    rng = np.random.default_rng(3)
+
+    def exact(a, b):
+        pa = camera.project(ch.posed_vertices(a))[:, :2]
+        pb = camera.project(ch.posed_vertices(b))[:, :2]
+        return float(np.linalg.norm(pa - pb, axis=1).max())
+
+    ratios = []
+    for scale in (1e-4, 1e-3, 1e-2, 5e-2):
+        for _ in range(5):
+            moved = rest + rng.normal(0, scale * ch.rig.size, rest.shape)
+            bound, real = view.shift_bound_px(moved, rest), exact(moved, rest)
+            assert bound >= real, (scale, bound, real)
+            ratios.append(real / bound)
+    assert max(ratios) > 0.3  # not a uselessly loose bound
+    # one joint nudged: just under the tolerance it is not drawn again, just over it is
+    i = ch.rig.joint_index["mouth_corner_R"]
+    unit = np.zeros_like(rest)
+    unit[i, 1] = 1.0
+    per_unit = view.shift_bound_px(rest + unit * 1e-3, rest) / 1e-3
+    run(bapp, 2)
+    renders = view.renders
+    for step, again in ((0.9, False), (1.2, True)):
+        p = scene.performer  # the pose to show now: these joints
+        p.pose = p.target = p._joints_of = p.rest
+        p._joints = rest + unit * step * VISIBLE_PX / per_unit
+        bapp.step(DT)
+        assert (view.renders > renders) is again, step
+        renders = view.renders
+    assert exact(rest + unit * 0.9 * VISIBLE_PX / per_unit, rest) < VISIBLE_PX
