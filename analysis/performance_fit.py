@@ -43,14 +43,17 @@ GRID = (
     + tuple((a, b, 1.0, 1.0, t) for t in (2.0, 4.0) for b in (0.8, 1.0) for a in (0.1, 0.2))
 )
 SELECT_ON = "boy"  # the character the weights are chosen on (the presets' reference)
-# the livelier weights win while their top-1 is within this of the best (the folds' top-1
-# spreads by 1-2 points: half a point is noise, and a child sees blinks and a raised brow)
-TOLERANCE = 0.005
+# The weights with the best top-1 on the training folds win; among exact ties (as many photos
+# right) the livelier. (A first rule took the livelier weights while their top-1 was within
+# half a point of the best: a child sees blinks and a raised brow; it cost 0.2 points on the
+# held-out folds, below match's figure, docs/become.md.)
+TOLERANCE = 0.0
 
 
 def pick(top1: Mapping[tuple, float], tolerance: float = TOLERANCE):
     """The weights to use (a GRID entry, LIVELY first) from each candidate's top-1: the largest
-    LIVELY, then the best top-1, among those within ``tolerance`` of the best."""
+    LIVELY, then the best top-1, among those within ``tolerance`` of the best (0: the best,
+    ties to the livelier)."""
     best = max(top1.values())
     near = [g for g, v in top1.items() if v >= best - tolerance]
     return max(near, key=lambda g: (g[0], top1[g]))

@@ -224,6 +224,10 @@ def test_the_weights_rule_prefers_liveliness_within_the_tolerance():
     assert pick(table, 0.005) == (0.1, 1.0)  # the livelier, then the better of the near ones
     assert pick(table, 0.0) == (0.0, 1.3)  # no tolerance: the best alone
     assert pick(table, 0.02) == (0.2, 1.3)
+    # the committed rule: the best on the training folds, an exact tie to the livelier
+    tie = {(0.1, 1.0, 1.0, 1.0, 2.0): 0.679, (0.2, 0.8, 1.0, 1.0, 2.0): 0.677,
+           (0.2, 1.0, 1.0, 1.0, 2.0): 0.679, (0.0, 1.0, 1.0, 1.0, None): 0.625}  # fmt: skip
+    assert pick(tie) == (0.2, 1.0, 1.0, 1.0, 2.0)
 
 
 def test_check_figures_known_answer():
