@@ -49,6 +49,7 @@ MOUTH_GAP = 0.00002  # half the opening between the closed lips
 HAIR_EDGE = 0.012  # the hair shell's height over the skin at the hairline
 HAIR_FALL = 3.0  # how fast it sinks below the skin outside the hairline (per unit of y)
 SHADE_DETAIL = 0.2  # the share of the skin's real normal in its shading (_shading_proxy)
+POUCH_MARGIN = 0.05  # the mouth pouch lies at least this far behind the skin
 
 
 CHOICES = {
@@ -564,7 +565,7 @@ class _Builder:
             ring_q.append(np.full(m, q))
         centre = np.array([[0.0, pr.mouth_y - 0.04, rim[:, 2].max() - depth * 1.02]])
         pv = np.vstack(rings + [centre])
-        pv[m:] = self._inside_skin(pv[m:], verts, 0.035)  # the inner edge stays at the slit
+        pv[m:] = self._inside_skin(pv[m:], verts, POUCH_MARGIN)  # the inner edge stays at the slit
         rings = [pv[k * m : (k + 1) * m] for k in range(len(qs))]
         base = len(verts)
         faces = []

@@ -221,3 +221,50 @@ def test_a_nearly_closed_mouth_is_one_continuous_line(ctx, shipped):
             r.release()
     assert {("boy", "anger"), ("blu", "anger"), ("blu", "sadness")} <= set(closed), closed
     assert len(closed) >= 10, closed
+
+
+def _dark_under_the_lip(img, camera, character, joints) -> int:
+    """Dark pixels between the posed lips' lowest point (a pixel above it) and halfway down to
+    the chin, across the middle 60 % of the mouth: skin only, unless something shows
+    through."""
+    from engine.character import PARTS
+
+    s = character.semantic_points(joints)
+    p = camera.project(np.array([s[k] for k in ("mouth_corner_R", "mouth_corner_L", "chin")]))
+    front = np.asarray(character.mesh.vertex_normals)[:, 2] > 0.3  # not the rolled-in rings
+    lips = character.posed_vertices(joints)[(character.parts == PARTS.index("lips")) & front]
+    a, b = p[:2, 0].min(), p[:2, 0].max()
+    x0, x1 = int(a + 0.2 * (b - a)), int(b - 0.2 * (b - a))  # clear of the face's outline
+    y0 = int(camera.project(lips)[:, 1].max()) - 1  # lips and skin: one ink group
+    y1 = int((y0 + p[2, 1]) / 2)
+    return int((img[y0:y1, x0:x1, :3].astype(int).sum(axis=2) < 250).sum())
+
+
+def test_the_mouth_pouch_never_shows_through_under_the_lower_lip(ctx, shipped):
+    """Surprise on Leo, Mia and Mimi showed a short dark dash under the lower lip: the mouth
+    pouch follows the lower lip down and back, and where the chin's skin curves back it came
+    through (35 µ-units behind the skin at rest, 4.5 after the drop). The pouch now lies at
+    least POUCH_MARGIN (0.05) behind the skin. Every preset and jaw drops drawn with the lower
+    lip, on every character: no dark pixel between the lower lip and the chin."""
+    from content.authoring import sketch_pose, stroke_through
+    from content.presets import EMOTIONS, preset_pose
+    from engine.render import Renderer, portrait_camera
+
+    drops = [
+        {"mouth_lower": stroke_through([(0.1, y), (0.5, 1.1), (0.9, y)]), "jaw": stroke_through(
+            [(0.1, 0.9), (0.5, 1.2), (0.9, 0.9)])}
+        for y in (0.6, 0.9)
+    ]  # fmt: skip
+    for cid in IDS:
+        c = shipped[cid]
+        r = Renderer(ctx, c, size=(440, 440), samples=0)
+        try:
+            cam = portrait_camera(r.bounds, "front", 440, 440, zoom=1.3)
+            poses = [(n, preset_pose(c.rig, n)) for n in EMOTIONS]
+            poses += [(f"drop{k}", sketch_pose(c.rig, d)) for k, d in enumerate(drops)]
+            for name, pose in poses:
+                j = solve(c.rig, pose)
+                dark = _dark_under_the_lip(r.render(j, cam, background=BG), cam, c, j)
+                assert dark == 0, (cid, name, dark)
+        finally:
+            r.release()
