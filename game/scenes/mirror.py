@@ -445,6 +445,10 @@ class MirrorScene(UIScene):
         else:
             self.meter.draw(surface)
             done = stage == "celebrate" or self.round.done
-            draw_hint(surface, self.hint_rect, done, status, self.next_button.rect.w, self.s)
+            line, ic = status, "face"
+            if stage in ("camera", "unavailable"):  # the preview says why: name the way out
+                line, ic = _("Mimic your picture"), "photo"
+            w = self.next_button.rect.w
+            draw_hint(surface, self.hint_rect, done, line, w, self.s, icon_name=ic)
         self.ui.draw(surface)
         self.celebration.draw(surface, self.s)

@@ -68,11 +68,13 @@ def draw_calm(surface, rect, step, status: str, right: int, s: float) -> None:
     draw_wrapped(surface, status, text_rect, rect.centery, s, 34)
 
 
-def draw_hint(surface, rect, done: bool, status: str, button_w: int, s: float) -> None:
+def draw_hint(
+    surface, rect, done: bool, status: str, button_w: int, s: float, icon_name: str = "face"
+) -> None:
     """The one line of what to do (a star once the target was matched), left of a button
     ``button_w`` wide."""
     isz = min(rect.h - px(20, s), px(64, s))
-    img = icon("star" if done else "face", isz, STAR_COLOR if done else theme.ACCENT)
+    img = icon("star" if done else icon_name, isz, STAR_COLOR if done else theme.ACCENT)
     surface.blit(img, img.get_rect(midleft=(rect.x + px(14, s), rect.centery)))
     right = rect.right - (button_w + px(20, s))
     left = rect.x + isz + px(24, s)
