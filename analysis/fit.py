@@ -325,13 +325,15 @@ def _balanced_weights(labels: np.ndarray, power: float | None = None) -> np.ndar
 
 
 def fit_softmax(
-    x: np.ndarray, y: np.ndarray, classes: int, w: np.ndarray, lam: float
+    x: np.ndarray, y: np.ndarray, classes: int, w: np.ndarray, lam: float | np.ndarray
 ) -> np.ndarray:
-    """Multinomial logistic regression, weighted, L2 ``lam`` on the weights (not the biases):
-    (d + 1, classes) with the biases in the last row."""
+    """Multinomial logistic regression, weighted, L2 ``lam`` on the weights (not the biases;
+    a scalar, or one penalty per input column (d,)): (d + 1, classes) with the biases in the
+    last row."""
     from scipy.optimize import minimize
 
     n, d = x.shape
+    pen = np.broadcast_to(np.asarray(lam, dtype=np.float64), (d,))[:, None]
     onehot = np.eye(classes)[y]
     wsum = w.sum()
 
@@ -342,9 +344,9 @@ def fit_softmax(
         p = np.exp(logits)
         p /= p.sum(axis=1, keepdims=True)
         value = -(w * np.log(p[np.arange(n), y] + 1e-12)).sum() / wsum
-        value += 0.5 * lam * float((wb[:d] ** 2).sum())
+        value += 0.5 * float((pen * wb[:d] ** 2).sum())
         g = w[:, None] * (p - onehot) / wsum
-        grad = np.vstack([x.T @ g + lam * wb[:d], g.sum(axis=0)])
+        grad = np.vstack([x.T @ g + pen * wb[:d], g.sum(axis=0)])
         return value, grad.ravel()
 
     res = minimize(loss, np.zeros((d + 1) * classes), jac=True, method="L-BFGS-B",
@@ -374,7 +376,11 @@ def _mirror_label(label: str, names: Sequence[str]) -> str:
     return f"{label}~mirror" if f"{label}~mirror" in names else label
 
 
-LAMBDA = 0.1  # the softmax's L2 penalty (chosen on the person-disjoint folds: docs/analysis.md)
+# the softmax's L2 penalties (chosen on the person-disjoint folds: docs/analysis.md): the
+# landmark and raw entries, and the appearance entries (1,080 of them, each weakly informative:
+# penalized more, so the landmarks keep their say)
+LAMBDA = 0.03
+APPEARANCE_LAMBDA = 1.0
 LANDMARKS_LAMBDA = 0.003  # the same for the landmarks-only placement (fewer inputs, less penalty)
 # the weight of the placement's own emotion posterior in the overall score of an emotion target
 # (FittedModel.own_blend; chosen on the person-disjoint folds: docs/analysis.md)
@@ -382,11 +388,13 @@ OWN_BLEND = 0.5
 
 
 def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAMBDA,
-                  per_area: bool = False, landmarks_only: bool = False) -> dict:  # fmt: skip
+                  per_area: bool = False, landmarks_only: bool = False,
+                  look_lam: float = APPEARANCE_LAMBDA) -> dict:  # fmt: skip
     """A Placement's parameters fitted on examples: the spread, and a softmax over the basis
     poses on the whole descriptor (``per_area``: one per area on the area's own descriptor;
     ``landmarks_only``: without the appearance entries), each photo also mirrored (left and
-    right alike), classes balanced."""
+    right alike), classes balanced; L2 ``lam`` on the landmark and raw entries, ``look_lam``
+    on the appearance entries."""
     from analysis.features import FEATURES
     from analysis.fitted import DESCRIPTOR_INDEX, mirror_descriptor
     from analysis.scoring import AREAS
@@ -408,7 +416,8 @@ def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAM
         cols = [DESCRIPTOR_INDEX[n] for n in inputs]
         feats = AREAS[area] if per_area else FEATURES
         fidx = [FEATURES.index(f) for f in feats]
-        weights = fit_softmax(z[:, cols], y, len(names), w, lam)
+        pen = np.array([look_lam if n.startswith("hog.") else lam for n in inputs])
+        weights = fit_softmax(z[:, cols], y, len(names), w, pen)
         areas.append({
             "name": area, "inputs": list(inputs), "features": list(feats), "kind": "softmax",
             "weights": np.round(weights, 4).tolist(), "basis": np.round(basis[:, fidx], 5).tolist(),

@@ -178,6 +178,20 @@ def test_softmax_fit_separates_separable_classes():
     assert np.mean(np.argmax(logits, axis=1) == y) == 1.0
 
 
+def test_a_column_penalized_hard_keeps_almost_no_weight_while_the_other_keeps_its_own():
+    rng = np.random.default_rng(4)
+    x = np.vstack([rng.normal(-1, 0.7, (60, 2)), rng.normal(1, 0.7, (60, 2))])
+    y = np.array([0] * 60 + [1] * 60)
+    both = fit_softmax(x, y, 2, np.ones(120), 0.01)
+    one = fit_softmax(x, y, 2, np.ones(120), np.array([0.01, 100.0]))
+    spread = lambda wb, i: abs(wb[i, 1] - wb[i, 0])  # noqa: E731
+    # the two columns are alike: with one penalty they weigh alike
+    assert spread(both, 1) > 0.5 * spread(both, 0) > 0.2
+    # the hard penalty drives its column's weight near zero, the other column takes over
+    assert spread(one, 1) < 0.05 * spread(one, 0)
+    assert spread(one, 0) > spread(both, 0)
+
+
 def test_the_basis_holds_every_preset_and_the_mirror_of_the_one_sided_ones(model):
     names, basis = basis_poses(model.presets)
     assert set(SIX) <= set(names) and "disgust~mirror" in names
