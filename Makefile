@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: play test lint format bench system venv docs screenshots contact-sheet clean mutants
+.PHONY: play test lint format bench system venv docs screenshots screenshots-x11 contact-sheet clean mutants
 
 play: venv
 	$(BIN)/buildaface play $(ARGS)
@@ -37,6 +37,11 @@ mutants: venv
 screenshots: venv
 	SDL_VIDEODRIVER=offscreen $(BIN)/buildaface play --screenshots docs/screenshots
 	SDL_VIDEODRIVER=offscreen $(BIN)/python -m tests.game.test_mirror docs/screenshots
+
+# the same scenes in a real window (Xvfb, SDL defaults, xdotool taps), read back from the X
+# server into build/x11-shots to look at (bench/xshots.py)
+screenshots-x11: venv
+	$(BIN)/python -m bench.xshots build/x11-shots
 
 # every shipped character x every preset pose, rendered offscreen (docs/rendering.md)
 contact-sheet: venv
