@@ -119,6 +119,7 @@ class AvatarView:
         self._make_renderer()
         self._key = None
         self._surface: pygame.Surface | None = None
+        self._shift_cache = None
         self.renders = 0
 
     def _make_renderer(self) -> None:
@@ -228,6 +229,21 @@ class AvatarView:
         focal = max(fx * w / 2, fy * h / 2)
         tangent = float(np.hypot(1 / fx, 1 / fy))
         return float(focal * move * (1 + tangent) / near)
+
+    def shift_px(self, a: np.ndarray, b: np.ndarray) -> float:
+        """How far any vertex of the avatar moves on screen, in pixels of this view's render,
+        between joint positions ``a`` and ``b`` (J, 3): both poses skinned and projected with
+        the current camera (``b``'s projection is kept for the next call, ~0.5 ms a call)."""
+        camera = self.camera
+        key = (np.asarray(b, np.float64).tobytes(), camera.view.tobytes(), camera.proj.tobytes(),
+               camera.width, camera.height, id(self.character))  # fmt: skip
+        if self._shift_cache is None or self._shift_cache[0] != key:
+            self._shift_cache = (key, self._projected(b, camera))
+        moved = self._projected(a, camera) - self._shift_cache[1]
+        return float(np.sqrt(np.einsum("vc,vc->v", moved, moved).max(initial=0.0)))
+
+    def _projected(self, joints, camera) -> np.ndarray:
+        return camera.project(self.character.posed_vertices(np.asarray(joints, np.float64)))[:, :2]
 
     # --- pixels -----------------------------------------------------------------------------
     def _gl_safe(self, method: str, *args, **kwargs):

@@ -121,6 +121,7 @@ class BecomeScene(UIScene):
         self.pose_t: float | None = None
         self.take = None  # the last recording's Timeline
         self._drawn = None  # the joints of the avatar image on screen
+        self._checked = (None, None, None, None)  # _joints_to_draw's last question, answer
         self._last_key = None  # what the screen shows (draw skips an unchanged screen)
         self._last_pointer = -1e9
         super().__init__(app)
@@ -423,12 +424,18 @@ class BecomeScene(UIScene):
             self._draw_record_ring(surface)
 
     def _joints_to_draw(self):
-        """The performer's joints, unless no vertex would move on screen by VISIBLE_PX or more
-        since the last render (``AvatarView.shift_bound_px``, a bound: a still face costs no
-        render, and the avatar on screen is that pose within a quarter of a pixel)."""
-        joints = self.performer.joints
-        drawn = self._drawn
-        if drawn is not None and self.view.shift_bound_px(joints, drawn) < VISIBLE_PX:
+        """The performer's joints, unless no vertex moves on screen by VISIBLE_PX or more
+        since the last render (a cheap bound first, ``AvatarView.shift_bound_px``, then the
+        vertices projected, ``shift_px``): a still face costs no render, and the avatar on
+        screen is that pose within a quarter of a pixel."""
+        joints, drawn, view = self.performer.joints, self._drawn, self.view
+        camera = (view.yaw, view.pitch, view.size)
+        last = self._checked  # asked every frame: the same question, the same answer
+        if joints is last[0] and drawn is last[1] and camera == last[2]:
+            return last[3]
+        if drawn is not None and (view.shift_bound_px(joints, drawn) < VISIBLE_PX
+                                  or view.shift_px(joints, drawn) < VISIBLE_PX):  # fmt: skip
+            self._checked = (joints, drawn, camera, drawn)
             return drawn
         self._drawn = joints
         return joints

@@ -389,13 +389,15 @@ def test_the_shift_bound_holds_and_an_invisible_change_is_not_rendered_again(bap
             moved = rest + rng.normal(0, scale * ch.rig.size, rest.shape)
             bound, real = view.shift_bound_px(moved, rest), exact(moved, rest)
             assert bound >= real, (scale, bound, real)
+            assert abs(view.shift_px(moved, rest) - real) < 1e-9
             ratios.append(real / bound)
     assert max(ratios) > 0.3  # not a uselessly loose bound
     # one joint nudged: just under the tolerance it is not drawn again, just over it is
     i = ch.rig.joint_index["mouth_corner_R"]
     unit = np.zeros_like(rest)
     unit[i, 1] = 1.0
-    per_unit = view.shift_bound_px(rest + unit * 1e-3, rest) / 1e-3
+    per_unit = exact(rest + unit * 1e-3, rest) / 1e-3
+    assert view.shift_bound_px(rest + unit * 0.9 * VISIBLE_PX / per_unit, rest) > VISIBLE_PX
     run(bapp, 2)
     renders = view.renders
     for step, again in ((0.9, False), (1.2, True)):
