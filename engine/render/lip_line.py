@@ -13,8 +13,9 @@ the ink pass draws there anyway. (Drawn only where the lips were closer than 2.5
 screen, a smile drawn in the real window came out as three dashes: the lower lip's front
 hid a slit wider than that.)
 
-Needs the rig's lip seam with its vertex indices (``Rig.lip_seam``); without one (a custom
-layout) nothing is drawn."""
+Needs the rig's lip seam with its vertex indices (``Rig.lip_seam``) and a slit (pairs closer
+than ``SLIT_GAP`` at rest); without them (a custom layout, an imported mouth of closed skin)
+nothing is drawn."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from engine.camera import Camera
 from engine.character import PART_ID, Character
 
 LIFT = 0.002  # head sizes towards the camera: in front of the lips, never z-fighting them
+SLIT_GAP = 0.001  # head sizes: seam pairs this close at rest are a slit's two edges
 CORNERS = ("mouth_corner_R", "mouth_corner_L")
 
 
@@ -38,8 +40,13 @@ class LipLine:
         if seam is None or seam.upper is None or not len(seam.upper) or rig.skin is None:
             return
         v = np.asarray(character.mesh.vertices, np.float64)
-        order = np.argsort(v[seam.upper, 0], kind="stable")
-        upper = np.asarray(seam.upper)[order]
+        head = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
+        # the slit's own pairs (the lower lip's copies of the upper edge), not the looser
+        # pairs an imported mesh's seam adds (content/lips.py): a line through those zigzags
+        upper = np.asarray(seam.upper)[np.asarray(seam.gap) <= SLIT_GAP * head]
+        if not len(upper):
+            return
+        upper = upper[np.argsort(v[upper, 0], kind="stable")]
         index = rig.joint_index
         if all(n in index for n in CORNERS):  # the skin vertices at the corner joints
             moving = np.asarray(rig.skin.matrix.getnnz(axis=1)) > 0
@@ -51,7 +58,7 @@ class LipLine:
             upper = np.concatenate([[ends[0]], upper, [ends[1]]])
         self.base, self.rows = v[upper], rig.skin.matrix[upper]
         self.count = 2 * (len(upper) - 1)  # GL_LINES: two vertices per segment
-        self.head = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
+        self.head = head
 
     def segments(self, offsets: np.ndarray, camera: Camera) -> np.ndarray:
         """(count, 3) float32 endpoints of the segments (GL_LINES), posed by the joints'

@@ -309,3 +309,31 @@ def test_an_imported_skin_mouth_without_a_lips_part_does_not_fold(face_obj, tmp_
     bare = dataclasses.replace(c, rig=dataclasses.replace(c.rig, lip_seam=None, lip_sheet=None))
     turned, _ = _random_lip_strokes(bare, 400, orientation, np.zeros((0, 2), int))
     assert (turned > 0).sum() > 20
+
+
+def test_an_imported_slit_mouth_gets_the_lip_line(boy_with_parts, face_obj, tmp_path):
+    """engine/render/lip_line.py on imports: the re-imported boy's closed and barely open
+    mouths are one continuous line (its seam's slit pairs only: the looser column pairs of
+    content/lips.py made the line zigzag into a moustache), and a mouth of closed skin gets
+    none (it has no slit to draw)."""
+    from content.presets import preset_pose
+    from engine.render import Renderer, create_offscreen_context, portrait_camera
+    from engine.render.lip_line import LipLine
+    from tests.render.test_characters import BG, _mouth_line_gaps
+
+    out, _ = import_mesh(*boy_with_parts[:2], tmp_path / "boy")
+    c = content.load_character(out)
+    assert LipLine(c).count == 2 * (23 + 1)  # the slit's 23 pairs and the two corners
+    skin = content.load_character(import_mesh(*face_obj[:2], tmp_path / "skin")[0])
+    assert LipLine(skin).count == 0
+    ctx = create_offscreen_context()
+    try:
+        r = Renderer(ctx, c, size=(220, 220), samples=4, supersample=2)
+        cam = portrait_camera(r.bounds, "front", 220, 220, zoom=1.3)
+        for name in ("anger", "sadness"):
+            j = solve(c.rig, preset_pose(c.rig, name))
+            gaps, slit = _mouth_line_gaps(r.render(j, cam, background=BG), cam, c, j)
+            assert slit < 2.5 and gaps <= 1, (name, gaps, slit)
+        r.release()
+    finally:
+        ctx.release()

@@ -173,10 +173,14 @@ def _mouth_line_gaps(img, camera, character, joints) -> tuple[int, float]:
     """Along the middle of the mouth (halfway between the lips' posed edges, column by column
     from corner to corner): the longest run of columns with no dark pixel within a pixel of
     that middle, and the widest slit between the edges (pixels)."""
+    from engine.render.lip_line import SLIT_GAP
+
     seam = character.rig.lip_seam
+    v = np.asarray(character.mesh.vertices)
+    slit = seam.gap <= SLIT_GAP * np.linalg.norm(np.ptp(v, axis=0))  # the slit's own pairs
     pv = character.posed_vertices(joints)
-    up = camera.project(pv[seam.upper])[:, :2]
-    lo = camera.project(pv[seam.lower])[:, :2]
+    up = camera.project(pv[seam.upper[slit]])[:, :2]
+    lo = camera.project(pv[seam.lower[slit]])[:, :2]
     order = np.argsort(up[:, 0])
     up, lo = up[order], lo[order]
     dark = img[..., :3].astype(int).sum(axis=2) < 250
