@@ -650,12 +650,12 @@ def test_ordinary_strokes_reproducing_the_photo_reach_the_match(girl_app):
     assert girl_app.event_log.count("attempt_success") == 0
     drag(girl_app, canvas_stroke_points(scene, "mouth_upper", "smile"))
     steps(girl_app, 0.1)
-    one = scene.score.overall  # one smile stroke: 61.5 (it was 32 before the fitted scoring)
+    one = scene.score.overall  # one smile stroke: 64.0 (it was 32 before the fitted scoring)
     assert 55 < one < scene.threshold, one
     hint = scene.score.hint
     assert hint.feature == "lip_corner_lift" and hint.direction > 0, hint  # "smile more"
     assert girl_app.event_log.count("attempt_success") == 0
-    # the exaggeration slider on that smile (at its top): 72.0 against the match of 70.1
+    # the exaggeration slider on that smile (at its top): 74.8 against the match of 69.3
     # (before the fitted scoring the slider's maximum gave 58 < 60: no child could succeed)
     r = scene.slider.rect
     drag(girl_app, [(r.centerx, r.bottom - r.w // 2 - i * (r.h - r.w // 2) / 7) for i in range(8)])
