@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,23 +30,9 @@ REGAIN_S = 0.12  # time constant of the ease towards the face when it comes back
 CALIBRATION_WEIGHT = 1.0  # a webcam calibration is this session's own calm face (pipeline)
 
 
-@dataclass(frozen=True, eq=False)
-class Prepared:
-    """A frame's pose and its solved joints, made ahead (on the analysis thread), and the
-    neutral they were made with (after a new calm face they are stale)."""
-
-    pose: object
-    joints: np.ndarray
-    neutral: object
-
-
 class Performer:
     """The live pose of the avatar. ``observe(result)`` with each new FrameResult,
-    ``update(dt)`` every game tick; ``pose`` and ``joints`` are what to show.
-
-    ``prepare(result)`` does the costly part of ``observe`` (the mapping and the solve) from
-    any thread: the scene runs it on the analysis thread and hands the result to ``observe``,
-    so the UI thread only renders."""
+    ``update(dt)`` every game tick; ``pose`` and ``joints`` are what to show."""
 
     def __init__(self, performance: Performance, mirrored: bool = True) -> None:
         self.performance = performance
@@ -88,24 +73,8 @@ class Performer:
         except ValueError:  # a degenerate shape (both eyes on one point)
             return None
 
-    def _target(self, d):
-        weight = CALIBRATION_WEIGHT if self.neutral is not None else None
-        return self.performance.pose(d, self.neutral, weight, self.mirrored)
-
-    def prepare(self, result) -> Prepared | None:
-        """The pose of a FrameResult and its solve (None without a face); reads only the
-        neutral, so it may run on another thread than ``observe``."""
-        d = self._descriptor(result)
-        if d is None or not np.all(np.isfinite(d)):
-            return None
-        neutral = self.neutral
-        weight = CALIBRATION_WEIGHT if neutral is not None else None
-        pose = self.performance.pose(d, neutral, weight, self.mirrored)
-        return Prepared(pose, solve(self.rig, pose), neutral)
-
-    def observe(self, result, prepared: Prepared | None = None) -> None:
-        """A new analysed frame: a face (gate ok) drives the pose; anything else lets it go.
-        ``prepared``: ``prepare(result)`` made ahead (used unless the neutral changed since)."""
+    def observe(self, result) -> None:
+        """A new analysed frame: a face (gate ok) drives the pose; anything else lets it go."""
         d = self._descriptor(result)
         if d is None or not np.all(np.isfinite(d)):
             if self.face_seen:
@@ -117,11 +86,8 @@ class Performer:
             self._regain = 3 * REGAIN_S
         self.face_seen = True
         self.frames += 1
-        if prepared is not None and prepared.neutral is self.neutral:
-            self.target = prepared.pose
-            self._joints, self._joints_of = prepared.joints, prepared.pose
-        else:
-            self.target = self._target(d)
+        weight = CALIBRATION_WEIGHT if self.neutral is not None else None
+        self.target = self.performance.pose(d, self.neutral, weight, self.mirrored)
         if self._regain <= 0:
             self.pose = self.target
 

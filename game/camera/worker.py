@@ -59,9 +59,7 @@ class AnalysisWorker:
     ``analyzer``: an Analyzer, or a factory that makes one (called on the worker thread, since
     loading the face model is slow; ``failed`` holds a message when it cannot be made).
     ``latest()`` -> (seq, frame, result): the newest frame and its FrameResult (None before the
-    first); ``seq`` grows with each analysed frame. ``prepare(result)``, when given, runs on
-    the analysis thread right after each frame (Become: the frame's pose and its solve, off the
-    UI thread); ``newest()`` -> (seq, frame, result, what it returned). ``control(fn)`` runs ``fn(analyzer)`` between
+    first); ``seq`` grows with each analysed frame. ``control(fn)`` runs ``fn(analyzer)`` between
     frames (set a target, start a calibration; queued until the analyzer exists). ``max_fps``
     paces file-backed sources, which would otherwise deliver frames as fast as they are read."""
 
@@ -73,10 +71,8 @@ class AnalysisWorker:
         threaded: bool = True,
         max_fps: float = 30.0,
         clock: Callable[[], float] = time.monotonic,
-        prepare: Callable | None = None,
     ) -> None:
         self.source = source
-        self.prepare = prepare
         self._factory = None if hasattr(analyzer, "process") else analyzer
         self.analyzer = None if self._factory is not None else analyzer
         self.threaded = threaded
@@ -88,7 +84,6 @@ class AnalysisWorker:
         self._stop = threading.Event()
         self.frame: np.ndarray | None = None
         self.result = None
-        self.prepared = None
         self.seq = 0
         self.process_ms: deque[float] = deque(maxlen=240)
         self.errors = 0
@@ -169,10 +164,9 @@ class AnalysisWorker:
                 self.errors += 1
                 log.warning("frame not analysed: %s", exc)
                 return False
-        prepared = self.prepare(result) if self.prepare is not None else None
         self.process_ms.append((time.perf_counter() - start) * 1000.0)
         with self._lock:
-            self.frame, self.result, self.prepared = frame, result, prepared
+            self.frame, self.result = frame, result
             self.seq += 1
         return True
 
@@ -198,11 +192,6 @@ class AnalysisWorker:
     def latest(self):
         with self._lock:
             return self.seq, self.frame, self.result
-
-    def newest(self):
-        """(seq, frame, result, prepared): ``latest()`` and what ``prepare`` made of it."""
-        with self._lock:
-            return self.seq, self.frame, self.result, self.prepared
 
     def control(self, fn: Callable) -> None:
         with self._control:

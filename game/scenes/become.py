@@ -101,7 +101,6 @@ class BecomeScene(UIScene):
             analyzer_factory or (lambda: make_analyzer(mirrored=True)),
             threaded=threaded,
             max_fps=max_fps,
-            prepare=self._prepare if self.performer else None,
         )
         self.calibration = CalibrationStep(app, self.worker, "become", enabled=calibrate)
         if not calibrate:
@@ -234,11 +233,11 @@ class BecomeScene(UIScene):
             self.app.event_log.record("camera_state", mode="become", state=state.value)
         if self.performer is None:
             return
-        seq, _frame, result, prepared = self.worker.newest()
+        seq, _frame, result = self.worker.latest()
         if seq != self._seen and result is not None:
             self._seen = seq
             self.result = result
-            self._on_result(result, seq, prepared)
+            self._on_result(result, seq)
         if not source_ok(state):
             self.performer.lose()  # the camera went away: back to neutral, kindly
         self.performer.update(dt)
@@ -249,21 +248,13 @@ class BecomeScene(UIScene):
             self.stop_record()  # 20 s: the take is full
         self._sync()
 
-    def _prepare(self, result):
-        """On the analysis thread, after each frame: its pose and solve (the UI thread then
-        only renders); nothing while the calm face is being made."""
-        calibration = getattr(self, "calibration", None)  # the thread starts before it exists
-        if calibration is None or not calibration.done:
-            return None
-        return self.performer.prepare(result)
-
-    def _on_result(self, result, seq: int, prepared=None) -> None:
+    def _on_result(self, result, seq: int) -> None:
         if not self.calibration.done:
             if self.calibration.observe(result):  # an accepted calm face: the child's neutral
                 used = self.performer.calibrate(self.calibration.neutral)
                 log.info("become: neutral %s", "calibrated" if used else "fitted")
             return
-        self.performer.observe(result, prepared)
+        self.performer.observe(result)
         self.pose_seq, self.pose_t = seq, result.t
 
     # --- actions --------------------------------------------------------------------------

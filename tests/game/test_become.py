@@ -316,54 +316,6 @@ def _smile(scene):
     return preset_poses(scene.app)["joy"]
 
 
-def test_a_pose_prepared_on_the_analysis_thread_is_the_pose_observe_makes():
-    """The scene makes each frame's pose and solve on the analysis thread (Performer.prepare);
-    observe then takes them as they are, unless a new calm face made them stale."""
-    from types import SimpleNamespace
-
-    import content
-    from analysis.fitted import load_model
-    from analysis.performance import Performance, face_descriptor
-    from analysis.pipeline import Gate
-    from game.camera.performer import Performer
-    from tests.analysis.conftest import synthetic_face, to_image
-
-    rest = load_model().neutral
-
-    def face(**kw):  # a synthetic face (no image: its look is the fitted neutral's)
-        d = face_descriptor(to_image(synthetic_face(**kw), scale=110, angle_deg=8))
-        d = np.where(np.isnan(d), rest, d)
-        return SimpleNamespace(gate=Gate.OK, points=np.zeros((1, 2)), descriptor=d)
-
-    presets = {name: content.load_preset(name) for name in content.PRESETS}
-    perf = Performance(content.load_character("boy").rig, presets)
-    ahead, plain = Performer(perf), Performer(perf)
-    for p in (ahead, plain):  # a face first: the ease towards it is over
-        p.observe(face())
-        for _ in range(3):
-            p.update(0.5)
-    smile = face(smile_R=0.15, smile_L=0.15)
-    prepared = ahead.prepare(smile)
-    ahead.observe(smile, prepared)
-    plain.observe(smile)
-    assert ahead.joints is prepared.joints  # no second solve on the UI thread
-    assert np.allclose(ahead.joints, plain.joints, atol=1e-12)
-    assert moved_joint(ahead, "mouth_corner_R")[1] > 0.01 * perf.rig.size  # it is a smile
-    calm = SimpleNamespace(descriptor=face(smile_R=0.05, smile_L=0.05).descriptor,
-                           source="calibrated")  # fmt: skip
-    for p in (ahead, plain):
-        p.calibrate(calm)
-        p.observe(smile, prepared)  # made with the old neutral: made again
-    assert np.allclose(ahead.joints, plain.joints, atol=1e-12)
-    assert not np.allclose(ahead.joints, prepared.joints, atol=1e-4)
-    assert ahead.prepare(SimpleNamespace(gate=Gate.NO_FACE, points=None)) is None
-
-
-def moved_joint(performer, name):
-    rig = performer.rig
-    return performer.joints[rig.joint_index[name]] - rig.neutral[rig.joint_index[name]]
-
-
 def test_the_shift_bound_holds_and_an_invisible_change_is_not_rendered_again(bapp):
     """VISIBLE_PX: a new pose that moves no vertex by a quarter of a pixel on screen is not
     re-rendered. The bound (AvatarView.shift_bound_px) is at least the largest projected vertex
