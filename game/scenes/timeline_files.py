@@ -8,6 +8,7 @@ import logging
 import pygame
 
 from engine.timeline import load_timeline
+from game.i18n import _
 from game.scenes.base import Overlay
 from game.widgets import theme
 
@@ -86,8 +87,11 @@ class TimelineFilesScene(Overlay):
                 for k in range(min(n, 12)):
                     x = w.rect.centerx + (k - (min(n, 12) - 1) / 2) * 14
                     theme.circle(surface, (x, w.rect.bottom - 12), 5, theme.ACCENT)
-        if not self.shown:
+        if not self.shown:  # nothing saved yet (or nothing readable): say so, kindly
             from game.widgets.icons import icon
 
             img = icon("folder", self.px(120), theme.PANEL_EDGE)
-            surface.blit(img, img.get_rect(center=self.card.center))
+            at = img.get_rect(center=(self.card.centerx, self.card.centery - self.px(30)))
+            surface.blit(img, at)
+            theme.text(surface, _("No saved animations yet"),
+                       (self.card.centerx, at.bottom + self.px(36)), self.px(30), theme.INK_SOFT)  # fmt: skip

@@ -125,6 +125,27 @@ def test_save_and_open_timeline_files(face):
     assert app.event_log.count("timeline_opened") == 1
 
 
+def test_with_nothing_saved_the_files_card_says_so(face):
+    """An empty folder: the card shows the folder icon and a line of text under it (ink-soft
+    pixels below the icon), not a blank card."""
+    import pygame
+
+    from game.widgets import theme
+
+    app, scene = face
+    tap_button(app, scene, "open_timeline")
+    top = app.top
+    assert top.shown == []
+    surface = pygame.Surface(top.size)
+    top.draw(surface)
+    c = top.card
+    band = pygame.surfarray.array3d(surface)[c.x : c.right, c.centery + top.px(40) : c.bottom]
+    soft = np.all(np.abs(band.astype(int) - theme.INK_SOFT) <= 12, axis=-1)
+    assert soft.sum() > 200  # the words
+    cols = np.flatnonzero(soft.any(axis=1))
+    assert abs((cols.min() + cols.max()) / 2 - c.w / 2) < top.px(10)  # centred
+
+
 def test_a_corrupt_timeline_file_is_skipped_not_fatal(face):
     app, scene = face
     d = scene.timelines_dir()
