@@ -14,9 +14,7 @@ this is the check that a real window shows them the same. Needs xvfb, xdotool, p
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -25,48 +23,10 @@ from bench.xwindow import Game, XServer, layout_at, save_png
 SIZE = (1280, 720)
 
 
-def positions(size: tuple[int, int]) -> dict:
-    """Tap centres of the buttons used below, laid out offscreen by the scenes' own code."""
-    os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
-    import game.scenes.therapist  # noqa: F401 (as `play` does: the camera modes register)
-    from game.app import App
-    from game.eventlog import MemoryEventLog
-    from game.scenes.build_a_face import BuildAFaceScene
-    from game.scenes.character_select import CharacterSelectScene
-    from game.scenes.mode_select import ModeSelectScene
-    from game.scenes.start import StartScene
-
-    def named(scene, prefix=""):
-        return {
-            w.name: w.rect.center
-            for w in scene.ui.widgets
-            if getattr(w, "name", None) and w.name.startswith(prefix)
-        }
-
-    with tempfile.TemporaryDirectory() as data:
-        app = App(size, data_dir=Path(data), event_log=MemoryEventLog(), gl="none")
-        try:
-            ids = list(app.provider.list())
-            start = app.push(StartScene(app))
-            chars = app.push(CharacterSelectScene(app))
-            modes = app.push(ModeSelectScene(app))
-            out = {
-                "play": start.find_button("play").rect.center,
-                "first": chars.find_button(f"char_{ids[0]}").rect.center,
-                "modes": named(modes, "mode_"),
-                "back": modes.find_button("back").rect.center,
-            }
-            app.state["character"] = ids[0]
-            out["build"] = named(app.push(BuildAFaceScene(app, ids[0])))
-        finally:
-            app.close()
-    return out
-
-
 def take(out_dir: Path, display: int | None = None) -> list[Path]:
-    at = positions(SIZE)
-    stroke = layout_at(SIZE)["stroke"]
-    b = at["build"]
+    at = layout_at(SIZE)
+    stroke = at["stroke"]
+    b = at["buttons"]
     saved: list[Path] = []
     server = XServer(SIZE, number=display)
     game = Game(server)
@@ -83,9 +43,9 @@ def take(out_dir: Path, display: int | None = None) -> list[Path]:
         snap("01-start")
         game.tap(*at["play"])
         snap("02-character-select")
-        game.tap(*at["first"])
+        game.tap(*at["character"])
         snap("03-mode-select")
-        game.tap(*at["modes"]["mode_build"])
+        game.tap(*at["build"])
         snap("04-build-a-face", 1.5)
         game.drag(stroke, step_s=0.03)
         snap("05-smile-stroke")

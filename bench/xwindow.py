@@ -351,10 +351,19 @@ def save_png(img: np.ndarray, path: Path) -> Path:
     return path
 
 
+def _named(scene, prefix: str = "") -> dict[str, tuple[int, int]]:
+    return {
+        w.name: w.rect.center
+        for w in scene.ui.widgets
+        if getattr(w, "name", None) and w.name.startswith(prefix)
+    }
+
+
 def layout_at(size: tuple[int, int]) -> dict:
     """Where things are in the real window at ``size``: the scenes laid out offscreen by their
     own code, exactly as ``buildaface play`` sets them up (tap centres, the mouth stroke in
-    window pixels, the avatar's mouth box, the sketch and avatar panels as x, y, w, h)."""
+    window pixels, the avatar's mouth box, the sketch and avatar panels as x, y, w, h;
+    ``modes``: every mode tile by name, ``buttons``: every named Build-a-Face button)."""
     import tempfile
 
     os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")  # this process needs no window
@@ -379,9 +388,11 @@ def layout_at(size: tuple[int, int]) -> dict:
                 "character": chars.find_button(f"char_{first}").rect.center,
                 "build": modes.find_button("mode_build").rect.center,
                 "back": modes.find_button("back").rect.center,
+                "modes": _named(modes, "mode_"),
             }
             app.state["character"] = first
             scene = app.push(BuildAFaceScene(app, first))
+            out["buttons"] = _named(scene)
             out["stroke"] = canvas_stroke_points(scene, "mouth_upper", "smile")
             out["frown"] = canvas_stroke_points(scene, "mouth_upper", "frown")
             rig = scene.character.rig
