@@ -567,6 +567,8 @@ class BuildAFaceScene(UIScene):
         self.keys[:] = read[0]
         self.loop = read[1]
         self.strip.selected = None
+        if self.keys:  # the face shows where the animation starts, ready to edit
+            self.editor.load_pose(self.keys[0].pose, source="timeline_file")
         self.app.event_log.record(
             "timeline_opened", file=str(getattr(path, "name", path)), keys=len(self.keys)
         )

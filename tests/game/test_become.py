@@ -153,6 +153,7 @@ def test_recording_opens_build_a_face_with_keys_that_solve_on_every_character(ba
     # the keys open as the timeline, each a normal editable pose
     assert len(face.keys) == len(take.keys)
     assert [k.ease for k in face.keys] == ["linear"] * len(take.keys)
+    assert face.editor.pose.same(face.keys[0].pose)  # the big face shows the take's first key
     saved = sorted((bapp.data_dir / "timelines").glob("take-*.json"))
     assert len(saved) == 1 and len(load_timeline(saved[0]).keys) == len(take.keys)
     # the take moves: its keys differ (a smile, a surprise), and the mouth opens in some key

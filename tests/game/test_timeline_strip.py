@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from engine.pose import Pose
 from engine.timeline import load_timeline
 from game import input as gi
 from tests.game.helpers import DT, canvas_stroke_points, drag, line, tap, tap_button
@@ -119,8 +120,11 @@ def test_save_and_open_timeline_files(face):
     from game.scenes.timeline_files import TimelineFilesScene
 
     assert isinstance(app.top, TimelineFilesScene)
+    scene.editor.reset()
     tap_button(app, app.top, "file_0")
     assert app.top is scene and len(scene.keys) == 3
+    assert scene.editor.pose.same(scene.keys[0].pose)  # the face shows the first key
+    assert not scene.editor.pose.same(Pose())
     assert scene.keys[0].duration == 2.0
     assert app.event_log.count("timeline_opened") == 1
 
