@@ -337,6 +337,9 @@ class BecomeScene(UIScene):
                 return _("This character can't follow a face.")
             return _("Face tracking is not available on this computer.")
         if stage == "camera":
+            if getattr(self.worker.state, "value", None) == "no camera":
+                # Mirror and Mimic can go on with a photo; copying a face live cannot
+                return _("I need a camera to copy your face. Ask a grown-up to plug one in!")
             return camera_message(self.worker.state)
         if stage == "starting":
             return _("Getting ready...")
@@ -490,8 +493,8 @@ class BecomeScene(UIScene):
         seq, frame, _result = self.worker.latest()
         stage = self.stage
         if stage in ("camera", "unavailable") or frame is None:
-            draw_card(surface, pr, self.status_text() if stage != "starting" else "", "camera",
-                      self.s * 0.7)  # fmt: skip
+            # the icon alone: the status card beside the avatar says what is wrong
+            draw_card(surface, pr, "", "camera", self.s * 0.7)
             return
         if seq != self._preview_seq or self._preview is None:
             self._preview = frame_surface(frame, pr.size, mirrored=True)

@@ -190,9 +190,25 @@ def test_no_camera_is_a_kind_card_and_the_avatar_rests(bapp):
     scene = become(bapp, no_camera())
     run(bapp, 30)
     assert scene.stage == "camera"
-    assert scene.status_text() == "I can't find a camera. You can play with a photo!"
+    # Become has no photo to play with (Mirror's and Mimic's sentence would promise one)
+    assert scene.status_text() == (
+        "I need a camera to copy your face. Ask a grown-up to plug one in!"
+    )
     assert scene.performer.at_rest and not scene.record_button.visible
     bapp.step(DT)  # drawing the card never fails
+    # the sentence is said once, on the status card; the preview's card shows the camera icon
+    import pygame
+
+    from game.widgets import theme
+
+    surface = pygame.Surface(bapp.size)
+    scene.draw(surface)
+    pr = scene.preview_rect
+    card = pygame.surfarray.array3d(surface)[pr.x : pr.right, pr.y : pr.bottom].astype(int)
+    ink = np.all(np.abs(card - theme.INK) <= 30, axis=-1)
+    assert ink.sum() < 20, ink.sum()  # no words in it
+    accent = np.all(np.abs(card - theme.ACCENT) <= 30, axis=-1)
+    assert accent.sum() > 200  # the icon
 
 
 def test_the_tile_opens_become_unless_a_session_leaves_it_out(bapp):
