@@ -32,6 +32,12 @@ means what ``buildaface match`` says the face means. The result is an ordinary
   each joint written down by hand (:data:`DRIVERS`), the gain per region group and axis the
   ratio of how far the presets move those joints to how far real faces move their landmarks
   (the fitted descriptor spread).
+- **The reading check** (:class:`Reading`, :meth:`Performance.solved`): the pose is solved and
+  read back on the character (the preset the fitted meter ranks first against the avatar's
+  features); when it reads as another preset than the one ``match`` ranks first for the face,
+  it is pulled along the straight line towards that preset by the smallest share (bisection)
+  that makes it read so. The avatar then reads as what ``match`` reads, and follows the face
+  between (most poses are not pulled at all; near the line between two answers a little).
 - **Limits**: each edit point's move is clipped to 1.25 × the span the basis poses reach, and
   each region is expressed in the widest deformation space (d) its presets use, so every
   recorded key is a pose the editor can show and edit (edit points inside their canvas).
@@ -46,6 +52,7 @@ from __future__ import annotations
 import inspect
 import logging
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,7 +64,7 @@ from engine.character import SEMANTIC_POINTS
 from engine.curve import edit_point_count, joint_edit_point_indices
 from engine.pose import Pose, RegionCurve
 from engine.rig import Rig
-from engine.solve import neutral_points
+from engine.solve import neutral_points, solve
 
 log = logging.getLogger(__name__)
 
@@ -93,6 +100,12 @@ def fitted_weights(model) -> tuple:
     """The fitted weights for this model's kind of meter."""
     return WEIGHTS_POSTERIOR if float(getattr(model, "own_blend", 0.0)) > 0 else WEIGHTS_GEOMETRY
 
+
+# The reading check (``Reading``): the classes ``buildaface match`` ranks (analysis.fit.SIX; fear
+# is left out as in the validity check), and the bisection steps of the pull towards match's
+# first preset (the pull is found to 1 / 2**READ_STEPS)
+READ_CLASSES = ("joy", "neutral", "surprise", "sadness", "anger", "disgust")
+READ_STEPS = 5
 
 LIMIT_MARGIN = 1.25  # an edit point may go this far beyond the span the basis poses reach
 MIRROR_SUFFIX = "~mirror"  # analysis.fit's name for the mirror image of a one-sided basis pose
@@ -232,6 +245,37 @@ def _region_d(presets: Mapping[str, Pose], region: str) -> float:
     return max([1.0] + [p.d_factor(region) for p in presets.values()])
 
 
+class Reading:
+    """How one character's pose reads: the preset (of ``classes``) whose target the fitted
+    meter ranks first against the character's features of the solved pose, by geometry alone
+    (``analysis.avatar.AvatarFeatures``: what analysis.performance_fit judges a pose by)."""
+
+    def __init__(self, character, presets: Mapping[str, Pose], classes=READ_CLASSES) -> None:
+        from analysis.avatar import AvatarFeatures
+
+        self.features = AvatarFeatures(character, presets)
+        self.targets = {n: self.features.target(presets[n]).relative for n in classes}
+
+    def answer(self, model: FittedModel, joints: np.ndarray) -> str:
+        """The preset the pose solved to ``joints`` reads as (a one-sided preset in either side
+        counts, as in ``FittedModel.match``)."""
+        return model.match(self.features.relative_joints(joints), self.targets)[0][0]
+
+
+@dataclass(frozen=True, eq=False)
+class Solved:
+    """A face's pose and its solved joints. With a reading check: ``want`` is the preset
+    ``match`` ranks first for the face, ``read`` what the mapping's own pose read as, and
+    ``pull`` how far the pose was pulled towards ``want``'s preset to read as it (0: not at
+    all; the shown pose is (1 − pull) × the mapping's + pull × the preset)."""
+
+    pose: Pose
+    joints: np.ndarray
+    want: str | None = None
+    read: str | None = None
+    pull: float = 0.0
+
+
 class Performance:
     """One character's mapping from a face to a Pose (see the module docstring).
 
@@ -239,7 +283,9 @@ class Performance:
     ``basis_names``; a character lacking one cannot follow a face: ValueError); ``model`` the
     fitted scoring (default: the committed one); ``weights`` (LIVELY, BLEND, SHARPEN, MIX,
     TEMPERATURE) the mapping's weights (default: :func:`fitted_weights` for the model), each
-    also settable alone (``lively=0.0``)."""
+    also settable alone (``lively=0.0``). ``reading`` (a :class:`Reading` of the character):
+    the reading check, every pose then reads as the preset ``match`` ranks first for the face
+    (:meth:`solved`)."""
 
     def __init__(
         self,
@@ -247,9 +293,11 @@ class Performance:
         presets: Mapping[str, Pose],
         model: FittedModel | None = None,
         weights: tuple | None = None,
+        reading: Reading | None = None,
         **overrides,
     ) -> None:
         self.rig = rig
+        self.reading = reading
         self.model = model if model is not None else load_model()
         unknown = set(overrides) - set(WEIGHT_NAMES)
         if unknown:
@@ -481,30 +529,51 @@ class Performance:
                 out.append(m.score(placed, rel, False, own, base).overall)
         return np.array(out)
 
-    def score_weights(self, d, neutral=None, weight: float | None = None,
-                      mirrored: bool = False) -> np.ndarray:  # fmt: skip
-        """Centred weights (K,) over the candidates (``_candidates``): a softmax of the meter's
-        scores at ``temperature``, minus the same at the neutral itself."""
+    def meter_scores(self, d, neutral=None, weight: float | None = None,
+                     mirrored: bool = False) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """The fitted meter's scores (K,) of descriptor ``d`` against every candidate
+        (``_candidates``, in the avatar's sides when ``mirrored``), and the same at the neutral
+        itself."""
         placement, delta, _own = self._delta(d, neutral, weight)
         if mirrored:
             delta = mirror_descriptor(delta)
         delta = np.where(np.isnan(delta), 0.0, delta)
+        key = id(placement)
+        if getattr(self, "_rest_scores", (None,))[0] != key:
+            self._rest_scores = (key, self._scores(placement, 0.0 * delta))
+        return self._scores(placement, delta), self._rest_scores[1]
+
+    def score_weights(self, d, neutral=None, weight: float | None = None,
+                      mirrored: bool = False, scores=None) -> np.ndarray:  # fmt: skip
+        """Centred weights (K,) over the candidates (``_candidates``): a softmax of the meter's
+        scores at ``temperature``, minus the same at the neutral itself (``scores``: those of
+        ``meter_scores``, when already known)."""
+        face, rest = (
+            scores if scores is not None else self.meter_scores(d, neutral, weight, mirrored)
+        )
         t = self.temperature
 
         def soft(x):
             e = np.exp((x - x.max()) / t)
             return e / e.sum()
 
-        key = id(placement)
-        if getattr(self, "_rest_scores", (None,))[0] != key:
-            self._rest_scores = (key, self._scores(placement, 0.0 * delta))
-        return soft(self._scores(placement, delta)) - soft(self._rest_scores[1])
+        return soft(face) - soft(rest)
 
-    def moves(self, d, neutral=None, weight: float | None = None, mirrored: bool = False):
-        """The edit-point moves (P, 2) (widest canvases) for descriptor ``d``."""
+    def first(self, scores: np.ndarray) -> str:
+        """The candidate the meter ranks first among the reading's classes (match's answer,
+        on the side the meter prefers for a one-sided preset)."""
+        classes = self.reading.targets if self.reading is not None else READ_CLASSES
+        names = [n for n, _rel in self._candidates()]
+        ok = [k for k, n in enumerate(names) if n.split("~")[0] in classes]
+        return names[max(ok, key=lambda k: scores[k])]
+
+    def moves(self, d, neutral=None, weight: float | None = None, mirrored: bool = False,
+              scores=None):  # fmt: skip
+        """The edit-point moves (P, 2) (widest canvases) for descriptor ``d`` (``scores``: its
+        ``meter_scores`` when already known)."""
         total = np.zeros_like(self._neutral)
         if self.temperature is not None:
-            dw = self.score_weights(d, neutral, weight, mirrored)
+            dw = self.score_weights(d, neutral, weight, mirrored, scores)
             basis = np.array([self._basis_moves(n) for n, _rel in self._candidates()])
             total += self.blend * np.tensordot(dw, basis, axes=1)
             areas = []
@@ -537,8 +606,47 @@ class Performance:
              name: str = "") -> Pose:  # fmt: skip
         """The Pose for a face's human descriptor ``d`` (D,) relative to ``neutral`` (the
         person's calm descriptor, None: the fitted human neutral), ``weight`` as in
-        ``FittedModel.place_descriptor``."""
+        ``FittedModel.place_descriptor`` (with a reading check: :meth:`solved`'s pose)."""
+        if self.reading is not None:
+            return self.solved(d, neutral, weight, mirrored, name).pose
         return self.pose_from_moves(self.moves(d, neutral, weight, mirrored), name)
+
+    def solved(self, d, neutral=None, weight: float | None = None, mirrored: bool = False,
+               name: str = "") -> Solved:  # fmt: skip
+        """The pose of :meth:`pose` and its joints. With a reading check, the pose reads as the
+        preset ``match`` ranks first for the face: when the mapping's own pose reads as another
+        one, it is pulled along the straight line towards that preset's pose (edit points,
+        the child's own moves included) by the smallest share that makes it read so, found by
+        bisection to 1 / 2**READ_STEPS (the preset itself, the end of the line, reads as
+        itself). A face the meter finds clear never needs it; near the line between two
+        answers the pull is small, and the avatar still follows the face."""
+        scores = None
+        if self.temperature is not None or self.reading is not None:
+            scores = self.meter_scores(d, neutral, weight, mirrored)
+        moves = self.moves(d, neutral, weight, mirrored, scores)
+        pose = self.pose_from_moves(moves, name)
+        joints = solve(self.rig, pose)
+        if self.reading is None:
+            return Solved(pose, joints)
+        top = self.first(scores[0])
+        want = top.split("~")[0]
+        read = self.reading.answer(self.model, joints)
+        if read == want:
+            return Solved(pose, joints, want, read)
+        goal = self._basis_moves(top)
+        lo, hi, best = 0.0, 1.0, None
+        for _ in range(READ_STEPS):
+            mid = 0.5 * (lo + hi)
+            p = self.pose_from_moves((1.0 - mid) * moves + mid * goal, name)
+            j = solve(self.rig, p)
+            if self.reading.answer(self.model, j) == want:
+                hi, best = mid, (p, j)
+            else:
+                lo = mid
+        if best is None:
+            p = self.pose_from_moves(goal, name)
+            best = (p, solve(self.rig, p))
+        return Solved(best[0], best[1], want, read, hi)
 
     def pose_from_points(self, points, neutral=None, weight: float | None = None,
                          mirrored: bool = False, image=None) -> Pose:  # fmt: skip

@@ -10,14 +10,16 @@ placement, the meter); then each held-out photo
   (its top-1 is ``analysis.fit.validity``'s figure, recomputed in the same run);
 - becomes a pose with this mapping on that fold's model, the pose is solved on a character,
   and the preset whose target the fitted meter ranks first against the avatar's features is
-  the ``become`` answer.
+  the ``become`` answer. The pose is made as the live mode makes it, with the reading check
+  (``Performance.solved``); the mapping's own pose before it is kept too (``CHARACTER~unread``).
 
 The mapping's weights (``analysis.performance.fitted_weights``: LIVELY, BLEND, SHARPEN, MIX,
 TEMPERATURE) are chosen per fold on the *other* folds' photos (:func:`pick` over
 :data:`GRID` on the selection character), so no photo's answer depends on a weight picked with
 its own label. Printed: top-1, the mean of
 the classes' figures, per class, the confusion, and the weights picked. ``bench/become.py``
-reports the same figures (``buildaface bench --only become``)."""
+reports the same figures (``buildaface bench --only become``). ``--morph`` prints only the
+continuity figures (:func:`continuity`: does the avatar follow a face morphing from calm)."""
 
 from __future__ import annotations
 
@@ -48,6 +50,7 @@ SELECT_ON = "boy"  # the character the weights are chosen on (the presets' refer
 # half a point of the best: a child sees blinks and a raised brow; it cost 0.2 points on the
 # held-out folds, below match's figure, docs/become.md.)
 TOLERANCE = 0.0
+UNREAD = "~unread"  # a character's answers before the reading check: Check("boy~unread", ...)
 
 
 def pick(top1: Mapping[tuple, float], tolerance: float = TOLERANCE):
@@ -119,6 +122,7 @@ class Result:
     picked: list[tuple]  # per fold, chosen on the other folds
     grid: dict  # GRID entry -> top-1 over every fold (the selection character)
     picked_all: tuple  # the same rule on every fold: what the constants should be
+    pulls: dict = field(default_factory=dict)  # (character, calibrated) -> each photo's pull
 
     def get(self, what: str, calibrated: bool = False) -> Check:
         return next(c for c in self.checks if c.what == what and c.calibrated == calibrated)
@@ -178,13 +182,16 @@ def check(
     grid: Sequence[tuple] = GRID,
     select_on: str = SELECT_ON,
     keep: Callable | None = None,
+    read: bool = True,
 ) -> Result:
     """The person-disjoint check (see the module docstring) on every character, prior and
     calibrated. ``keep(character_id, photo_index, pose, answer)`` is called for every prior
-    answer (the contact sheet)."""
+    answer (the contact sheet). ``read``: the poses with the reading check (as the live mode
+    makes them; the weights are chosen on the mapping's own poses, before it), their own
+    answers before it kept as ``CHARACTER~unread``."""
     from analysis import fit
     from analysis.avatar import AvatarFeatures
-    from analysis.performance import Performance
+    from analysis.performance import Performance, Reading
     from engine.solve import solve
 
     presets = fit.preset_features()
@@ -198,7 +205,12 @@ def check(
         cid: {n: av.target(poses[n]).relative for n in fit.SIX} for cid, av in avatars.items()
     }
     select = select_on if select_on in characters else next(iter(characters))
-    checks = {(w, c): Check(w, c) for w in ("match", *characters) for c in (False, True)}
+    readings = {cid: Reading(ch, poses) for cid, ch in characters.items()} if read else {}
+    kinds = ("match", *characters, *(c + UNREAD for c in readings))
+    checks = {(w, c): Check(w, c) for w in kinds for c in (False, True)}
+    pulls: dict[tuple[str, bool], list[float]] = {
+        (w, c): [] for w in readings for c in (False, True)
+    }
     # the selection character's answers for every candidate, per fold: (fold, label, answer)
     trial: dict[tuple, list[tuple[int, str, str]]] = {g: [] for g in grid}
     per_fold = []
@@ -230,21 +242,101 @@ def check(
                 answer = match_answer(model, desc[i], neutral, six)
                 checks[("match", calibrated)].add(label, answer, f)
         for cid, ch in characters.items():
-            perf = Performance(ch.rig, poses, model, g)
+            perf = Performance(ch.rig, poses, model, g, reading=readings[cid] if read else None)
             for i in test:
                 label = fit.EMOTION_PRESET[photos[i].emotion]
                 for calibrated in (False, True):
                     if calibrated and i not in cal:
                         continue
-                    pose = perf.pose(desc[i], desc[cal[i]] if calibrated else None)
-                    rel = avatars[cid].relative_joints(solve(ch.rig, pose))
+                    out = perf.solved(desc[i], desc[cal[i]] if calibrated else None)
+                    rel = avatars[cid].relative_joints(out.joints)
                     answer = model.match(rel, targets[cid])[0][0]
                     checks[(cid, calibrated)].add(label, answer, f)
+                    if out.read is not None:  # the mapping's own pose, before the pull
+                        checks[(cid + UNREAD, calibrated)].add(label, out.read, f)
+                        pulls[(cid, calibrated)].append(out.pull)
                     if keep is not None and not calibrated:
-                        keep(cid, i, pose, answer)
+                        keep(cid, i, out.pose, answer)
         log.info("fold %d: %d photos, weights %s", f, len(test), g)
     table = {g: _top1([(lab, a) for _f, lab, a in trial[g]]) for g in grid}
-    return Result(list(checks.values()), picked, table, pick(table))
+    return Result(list(checks.values()), picked, table, pick(table), pulls)
+
+
+def morph_pairs(photos) -> list[tuple[int, int]]:
+    """(neutral photo, expressive photo) of the same person: each person's first neutral photo
+    (by file name) with their first photo of each other class of the six."""
+    from analysis.fit import EMOTION_PRESET, SIX
+
+    order = sorted(range(len(photos)), key=lambda i: photos[i].file)
+    first: dict[str, int] = {}
+    for i in order:
+        if photos[i].points is not None and photos[i].emotion == "neutral":
+            first.setdefault(photos[i].person, i)
+    pairs, seen = [], set()
+    for i in order:
+        p = photos[i]
+        label = EMOTION_PRESET.get(p.emotion)
+        if p.points is None or p.person not in first or label not in SIX or label == "neutral":
+            continue
+        if (p.person, label) not in seen:
+            seen.add((p.person, label))
+            pairs.append((first[p.person], i))
+    return pairs
+
+
+def pose_change(a, b) -> float:
+    """The largest edit-point difference between two poses of the same canvas curves (as
+    ``game.camera.performer.Performer.pose_distance``)."""
+    return max(float(np.max(np.abs(c.points - b.curves[r].points))) for r, c in a.curves.items())
+
+
+def morph_steps(perf, descriptors, pairs, steps: int = 40) -> dict[str, np.ndarray]:
+    """Does the avatar follow a face continuously? Each pair's descriptors morphed linearly in
+    ``steps`` steps (the prior neutral, mirrored as in the live mode): per sequence the largest
+    change of any edit point from one step to the next (canvas units), and how many of its
+    poses the reading check pulled."""
+    largest, pulled = [], []
+    for a, b in pairs:
+        prev, worst, n = None, 0.0, 0
+        for k in range(steps + 1):
+            d = descriptors[a] + (descriptors[b] - descriptors[a]) * (k / steps)
+            out = perf.solved(d, None, None, True)
+            n += out.pull > 0
+            if prev is not None:
+                worst = max(worst, pose_change(prev, out.pose))
+            prev = out.pose
+        largest.append(worst)
+        pulled.append(n)
+    return {"largest": np.array(largest), "pulled": np.array(pulled)}
+
+
+def continuity(photos, character, poses, model=None, steps: int = 40) -> dict[str, float]:
+    """Bench figures of :func:`morph_steps` on the committed model, with the reading check and
+    without it (``unread``), on :func:`morph_pairs` of the photos."""
+    from analysis import fit
+    from analysis.fitted import load_model
+    from analysis.performance import Performance, Reading
+
+    model = model if model is not None else load_model()
+    desc, pairs = fit.descriptors(photos), morph_pairs(photos)
+    out: dict[str, float] = {"become.morph_sequences": float(len(pairs))}
+    for tag, reading in (("", Reading(character, poses)), ("unread_", None)):
+        m = morph_steps(
+            Performance(character.rig, poses, model, reading=reading), desc, pairs, steps
+        )
+        out[f"become.morph_{tag}largest_step_max"] = round(float(m["largest"].max()), 4)
+        out[f"become.morph_{tag}largest_step_median"] = round(float(np.median(m["largest"])), 4)
+        if reading is not None:
+            out["become.morph_pulled_sequences"] = round(float(np.mean(m["pulled"] > 0)), 4)
+            out["become.morph_pulled_frames"] = round(
+                float(m["pulled"].sum() / (len(pairs) * (steps + 1))), 4
+            )
+            largest = m["largest"]
+        else:
+            grew = largest / np.maximum(m["largest"], 1e-12)
+            out["become.morph_step_growth_max"] = round(float(grew.max()), 3)
+            out["become.morph_step_grew_1.5x"] = float(np.sum(grew >= 1.5))
+    return out
 
 
 def _top1(rows) -> float:
@@ -277,6 +369,16 @@ def summary(result: Result, characters: Sequence[str]) -> dict[str, float | str]
         out[f"become.match_confusion_{tag}"] = json.dumps(m.confusion(SIX), separators=(",", ":"))
         for c in characters:
             out[f"become.top1_{tag}.{c}"] = round(result.get(c, calibrated).top1, 4)
+        unread = [c for c in characters if any(k.what == c + UNREAD for k in result.checks)]
+        if unread:  # before the reading check, and how far it pulled the poses
+            vals = [result.get(c + UNREAD, calibrated).top1 for c in unread]
+            out[f"become.unread_top1_{tag}"] = round(float(np.mean(vals)), 4)
+            pulls = np.concatenate([result.pulls[(c, calibrated)] for c in unread])
+            out[f"become.pulled_{tag}"] = round(float(np.mean(pulls > 0)), 4)
+            out[f"become.pull_max_{tag}"] = round(float(pulls.max()), 4)
+            out[f"become.pull_median_pulled_{tag}"] = (
+                round(float(np.median(pulls[pulls > 0])), 4) if np.any(pulls > 0) else 0.0
+            )
     out["become.weights_picked"] = json.dumps(result.picked)
     out["become.weights_all_folds"] = json.dumps(result.picked_all)
     out["become.grid_top1"] = json.dumps(
@@ -297,12 +399,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m analysis.performance_fit")
     parser.add_argument("faces", help="the labelled photos folder (labels.csv, images/)")
     parser.add_argument("--json", action="store_true", help="every check in full")
+    parser.add_argument("--morph", action="store_true",
+                        help="only the continuity figures (continuity: morphs on the boy)")  # fmt: skip
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     from analysis.fit import SIX, load_photos
 
     photos = load_photos(Path(args.faces))
     chars, poses = load_content()
+    if args.morph:
+        figures = continuity(photos, chars.get(SELECT_ON) or next(iter(chars.values())), poses)
+        sys.stdout.write(json.dumps(figures, indent=2) + "\n")
+        return 0
     result = check(photos, chars, poses)
     if args.json:
         sys.stdout.write(json.dumps([c.as_dict(SIX) for c in result.checks], indent=2) + "\n")

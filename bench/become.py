@@ -18,7 +18,16 @@ the scoring's validity check, in one run:
 - ``become.weights_picked``: the weights (analysis.performance.fitted_weights) picked per fold
   on the other folds, ``become.weights_all_folds`` the same rule on all folds (what the
   committed weights for this kind of meter should be), ``become.grid_top1`` every candidate's
-  top-1.
+  top-1;
+- the reading check (``Performance.solved``): ``become.unread_top1_<tag>`` the poses' top-1
+  before it (the mapping alone), ``become.pulled_<tag>`` the share of poses it pulled towards
+  ``match``'s answer, ``become.pull_max_<tag>`` / ``become.pull_median_pulled_<tag>`` how far;
+- does the avatar follow the face (``analysis.performance_fit.continuity``, the boy, the
+  committed model): each person's neutral photo morphed into each of their expressive photos
+  in 40 steps, ``become.morph_largest_step_max`` / ``_median`` the largest edit-point change
+  from one step to the next (canvas units) over the sequences, ``become.morph_unread_*`` the
+  same without the reading check, ``become.morph_step_growth_max`` the largest ratio of a
+  sequence's largest step with it to without, ``become.morph_pulled_sequences`` / ``_frames``.
 
 ``python -m bench.become --sheet docs/become_contact_sheet.png`` draws the contact sheet."""
 
@@ -48,7 +57,7 @@ def validity() -> dict:
 
     from analysis.fitted import load_model
     from analysis.performance import fitted_weights
-    from analysis.performance_fit import check, load_content, summary
+    from analysis.performance_fit import SELECT_ON, check, load_content, summary
     from bench import quick
 
     photos = _photos()
@@ -64,6 +73,15 @@ def validity() -> dict:
         from analysis.fit import validity as fit_validity
 
         out["become.match_top1_fit_prior"] = round(fit_validity(photos).top1, 4)
+        from analysis.performance_fit import continuity
+
+        out.update(
+            continuity(
+                photos,
+                chars[SELECT_ON] if SELECT_ON in chars else next(iter(chars.values())),
+                poses,
+            )
+        )
     return out
 
 

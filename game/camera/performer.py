@@ -3,7 +3,8 @@
 :class:`Performer` turns the newest FrameResult into the avatar's pose: the frame's human
 descriptor (``FrameResult.descriptor``, One Euro smoothed by the analysis pipeline, as in
 Mirror) → :class:`analysis.performance.Performance` (the fitted placement's blend of preset
-poses, canvas curves) → ``engine.solve``. Its neutral is the fitted model's: the human neutral
+poses, canvas curves, read back on the character so the pose reads as what ``match`` reads
+when the performance has a reading check) → ``engine.solve``. Its neutral is the fitted model's: the human neutral
 until the calm-face step gives the child's own (``calibrate``: the step's median descriptor,
 counted fully as a webcam calibration of this session is, as in analysis.pipeline). When the
 face is lost it eases the pose back to neutral in pose space (the same blend the timeline uses).
@@ -45,6 +46,7 @@ class Performer:
         self.target = self.rest
         self.face_seen = False  # a face drives the avatar now
         self.frames = 0  # face frames used
+        self.pull = 0.0  # how far the reading check pulled the last face's pose (Solved.pull)
         self._regain = 0.0
         self._joints = None
         self._joints_of = None
@@ -87,9 +89,13 @@ class Performer:
         self.face_seen = True
         self.frames += 1
         weight = CALIBRATION_WEIGHT if self.neutral is not None else None
-        self.target = self.performance.pose(d, self.neutral, weight, self.mirrored)
+        solved = self.performance.solved(d, self.neutral, weight, self.mirrored)
+        self.target = solved.pose
+        self.pull = solved.pull
         if self._regain <= 0:
             self.pose = self.target
+            # solved already (the reading check solves every pose it shows)
+            self._joints, self._joints_of = solved.joints, solved.pose
 
     def lose(self) -> None:
         """The camera went away (no frames at all): ease back to neutral."""

@@ -72,12 +72,12 @@ RENDER_FRACTION = 0.78  # the avatar's render square, as a share of its panel's 
 def make_performance(character, presets):
     """The character's face → pose mapping, or None (a character without the standard layout
     or presets cannot follow a face)."""
-    from analysis.performance import Performance
+    from analysis.performance import Performance, Reading
 
     if character is None or not presets:
         return None
-    try:
-        return Performance(character.rig, presets)
+    try:  # with the reading check: the avatar reads as what match reads (docs/become.md)
+        return Performance(character.rig, presets, reading=Reading(character, presets))
     except (ValueError, KeyError, OSError) as exc:
         log.warning("%s cannot follow a face: %s", getattr(character, "id", "?"), exc)
         return None

@@ -341,3 +341,92 @@ def test_the_weights_follow_the_kind_of_meter(presets):
     assert perf.settings == (0.0, *WEIGHTS_POSTERIOR[1:]) and perf.temperature == 2.0
     with pytest.raises(TypeError):
         Performance(rig, presets, livelyness=1.0)
+
+
+def _match_first(model, d, neutral):
+    """`buildaface match`'s answer among the six classes (fear left out, as the check does)."""
+    from analysis.performance import READ_CLASSES
+
+    ranked = model.match(
+        model.place_descriptor(d, neutral, 1.0),
+        emotions=model.emotions_descriptor(d, neutral, 1.0),
+    )
+    return next(name for name, _score in ranked if name in READ_CLASSES)
+
+
+@pytest.mark.parametrize("cid", CHARACTERS)
+def test_the_reading_check_makes_the_pose_read_as_match_and_still_follow_the_face(cid, presets):
+    """Eyes widening from calm: with the committed weights the mapping's own pose reads as
+    surprise (or sadness) where `match` still says neutral (eyes 0.102 IOD); the reading check
+    pulls it a little (a third of the way to the preset at most) so every pose along the way
+    reads as `match`'s answer, leaves the poses that already did exactly as they were, and the
+    largest change from one step to the next stays the mapping's own (its softmax switches
+    between the presets there too)."""
+    from analysis.performance import Reading
+    from game.camera.performer import Performer
+
+    ch = content.load_character(cid)
+    model = load_model()
+    plain = Performance(ch.rig, presets, model)
+    read = Performance(ch.rig, presets, model, reading=Reading(ch, presets))
+    steps = {"plain": 0.0, "read": 0.0}
+    prev: dict = {}
+    pulled = []
+    for k in range(61):
+        d = desc_of(eyes=0.12 * k / 60)
+        want = _match_first(model, d, NEUTRAL)
+        mine, theirs = plain.solved(d, NEUTRAL, 1.0), read.solved(d, NEUTRAL, 1.0)
+        assert theirs.want == want
+        assert read.reading.answer(model, theirs.joints) == want, k
+        if theirs.pull == 0.0:
+            assert theirs.read == want
+            assert np.array_equal(theirs.joints, mine.joints)
+        else:
+            assert theirs.read != want and read.reading.answer(model, mine.joints) != want
+            pulled.append(k)
+            assert 0.0 < theirs.pull <= 0.5
+        for name, s in (("plain", mine), ("read", theirs)):
+            if name in prev:
+                steps[name] = max(steps[name], Performer.pose_distance(prev[name], s.pose))
+            prev[name] = s.pose
+    assert 51 in pulled  # eyes 0.102: the mapping alone reads as another preset
+    assert steps["read"] <= 1.25 * steps["plain"]
+
+
+def test_the_pull_is_the_smallest_share_found_by_bisection(presets):
+    """Known answer: a reading that says the face's answer only from 30 % of the way to the
+    preset on gets a pull of 0.3125 (5 halvings: 0.5 yes, 0.25 no, 0.375 yes, 0.3125 yes,
+    0.28125 no), and the pose is exactly that share of the line between the mapping's pose and
+    the preset's."""
+    from analysis.performance import READ_STEPS, Reading, Solved
+
+    assert READ_STEPS == 5
+    ch = content.load_character("boy")
+    model = load_model()
+    real = Reading(ch, presets)
+    perf = Performance(ch.rig, presets, model, reading=real)
+    d = desc_of(smile_R=0.3, smile_L=0.3)
+    scores = perf.meter_scores(d, NEUTRAL, 1.0)
+    top = perf.first(scores[0])
+    assert top == "joy"
+    start, goal = perf.moves(d, NEUTRAL, 1.0, scores=scores), perf._basis_moves("joy")
+    line = {a: solve(ch.rig, perf.pose_from_moves((1 - a) * start + a * goal))
+            for a in (0.0, 0.5, 0.25, 0.375, 0.3125, 0.28125)}  # fmt: skip
+
+    class Stub(Reading):
+        def __init__(self):
+            self.targets, self.seen = real.targets, []
+
+        def answer(self, model, joints):
+            a = min(line, key=lambda a: np.abs(line[a] - joints).max())
+            assert np.abs(line[a] - joints).max() < 1e-12
+            self.seen.append(a)
+            return "joy" if a >= 0.3 else "neutral"
+
+    perf.reading = Stub()
+    out = perf.solved(d, NEUTRAL, 1.0)
+    assert isinstance(out, Solved) and (out.want, out.read) == ("joy", "neutral")
+    assert out.pull == 0.3125
+    assert perf.reading.seen == [0.0, 0.5, 0.25, 0.375, 0.3125, 0.28125]
+    assert np.abs(out.joints - line[0.3125]).max() < 1e-12
+    assert perf.pose(d, NEUTRAL, 1.0).curves.keys() == out.pose.curves.keys()
