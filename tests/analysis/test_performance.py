@@ -430,3 +430,33 @@ def test_the_pull_is_the_smallest_share_found_by_bisection(presets):
     assert perf.reading.seen == [0.0, 0.5, 0.25, 0.375, 0.3125, 0.28125]
     assert np.abs(out.joints - line[0.3125]).max() < 1e-12
     assert perf.pose(d, NEUTRAL, 1.0).curves.keys() == out.pose.curves.keys()
+
+
+@pytest.mark.parametrize("cid", CHARACTERS)
+def test_the_reading_is_matchs_meter_on_the_characters_targets(cid, presets):
+    """Reading.scores computes the meter for every target at once: the same scores (1e-9) and
+    the same answer as FittedModel.match on the solved poses, for the basis poses, halfway
+    blends of two of them and random poses within the limits."""
+    from analysis.performance import Reading
+
+    ch = content.load_character(cid)
+    model = load_model()
+    reading = Reading(ch, presets)
+    perf = Performance(ch.rig, presets, model)
+    names = ("neutral", "joy", "sadness", "anger", "fear", "disgust", "disgust~mirror", "surprise")
+    moves = [perf._basis_moves(n) for n in names]
+    moves += [0.5 * (a + b) for k, a in enumerate(moves) for b in moves[k + 1 :]]
+    rng = np.random.default_rng(3)
+    moves += [perf.low + rng.random(perf.low.shape) * (perf.high - perf.low) for _ in range(20)]
+    answers = set()
+    for m in moves:
+        joints = solve(ch.rig, perf.pose_from_moves(m))
+        rel = reading.features.relative_joints(joints)
+        ranked = model.match(rel, reading.targets)
+        mine = reading.scores(model, rel)
+        assert mine.keys() == reading.targets.keys()
+        for name, score in ranked:
+            assert mine[name] == pytest.approx(score.overall, abs=1e-9), name
+        assert reading.answer(model, joints) == ranked[0][0]
+        answers.add(ranked[0][0])
+    assert answers == set(reading.targets)  # every answer occurs: the check is not trivial
