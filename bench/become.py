@@ -75,13 +75,7 @@ def validity() -> dict:
         out["become.match_top1_fit_prior"] = round(fit_validity(photos).top1, 4)
         from analysis.performance_fit import continuity
 
-        out.update(
-            continuity(
-                photos,
-                chars[SELECT_ON] if SELECT_ON in chars else next(iter(chars.values())),
-                poses,
-            )
-        )
+        out.update(continuity(photos, chars.get(SELECT_ON) or next(iter(chars.values())), poses))
     return out
 
 
