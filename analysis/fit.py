@@ -377,8 +377,9 @@ def _mirror_label(label: str, names: Sequence[str]) -> str:
 
 
 # the softmax's L2 penalties (chosen on the person-disjoint folds: docs/analysis.md): the
-# landmark and raw entries, and the appearance entries (1,080 of them, each weakly informative:
-# penalized more, so the landmarks keep their say)
+# landmark and raw entries, and the appearance entries (3,852 of them: the face window's 1,080
+# and the eye band's 2,772, each weakly informative: penalized more, so the landmarks keep
+# their say)
 LAMBDA = 0.03
 APPEARANCE_LAMBDA = 1.0
 LANDMARKS_LAMBDA = 0.003  # the same for the landmarks-only placement (fewer inputs, less penalty)

@@ -12,6 +12,11 @@ from analysis.appearance import (
     BINS,
     EYE_L,
     EYE_R,
+    EYES_ROWS,
+    EYES_SCALE,
+    EYES_SIZE,
+    EYES_WINDOW,
+    FACE_SIZE,
     SIZE,
     WINDOW,
     aligned_face,
@@ -45,8 +50,25 @@ def test_a_horizontal_edge_has_only_vertical_gradients_in_bin_4():
 
 def test_a_flat_image_has_no_gradients_and_the_vector_size_matches_its_names():
     v = hog(np.full((WINDOW[1], WINDOW[0]), 90, np.uint8))
-    assert v.shape == (SIZE,) == (len(APPEARANCE),)
+    assert v.shape == (FACE_SIZE,) == (1080,)
     assert np.all(v == 0)
+    band = hog(np.full((EYES_WINDOW[1], EYES_WINDOW[0]), 90, np.uint8))
+    assert band.shape == (EYES_SIZE,) == (7 * 11 * 4 * BINS,)
+    img, pts = _face_and_image()
+    assert appearance(img, pts).shape == (SIZE,) == (len(APPEARANCE),) == (FACE_SIZE + EYES_SIZE,)
+    assert APPEARANCE[FACE_SIZE].startswith("hog.eyes.") and len(set(APPEARANCE)) == SIZE
+
+
+def test_a_thin_forehead_line_in_the_eye_band_stays_in_its_own_two_cell_rows():
+    # a 1-pixel dark line (a forehead line) at band row 16: its gradients are at rows 15 and 17,
+    # cell rows 1 and 2 of the band (8 px: 0.22 of the eye distance, half the face window's)
+    img = np.full((EYES_WINDOW[1], EYES_WINDOW[0]), 200, np.uint8)
+    img[16, :] = 40
+    v = hog(img).reshape(7, 11, 2, 2, BINS)
+    assert np.allclose(np.delete(v, 4, axis=-1), 0, atol=1e-5)  # every gradient vertical (bin 4)
+    rows = v[..., 4].sum(axis=(1, 3))  # (block rows, cell row in the block)
+    assert rows[0, 1] > 0 and rows[1, 0] > 0 and rows[1, 1] > 0 and rows[2, 0] > 0
+    assert rows[0, 0] == 0 and rows[2, 1] == 0 and rows[3:].sum() == 0  # nothing else
 
 
 def test_blocks_are_l2_hys_normalised():
@@ -75,6 +97,12 @@ def test_the_eyes_land_on_their_window_pixels():
     for x, y in (EYE_R, EYE_L):
         assert window[int(round(y)), int(round(x))] > 220  # the white dot is there
     assert window[45, 24] < 200  # and not everywhere (the mouth is below the eyes)
+    # the eye band: the same alignment at twice the resolution, cut below the eyes
+    band = aligned_face(marked, pts, EYES_SCALE)
+    assert band.shape == (2 * WINDOW[1], 2 * WINDOW[0])
+    for x, y in (EYE_R, EYE_L):
+        assert band[int(round(2 * y + 0.5)), int(round(2 * x + 0.5))] > 220
+    assert EYES_ROWS > 2 * EYE_R[1] + 0.5 + 12  # the whole lower lid is in the band
 
 
 def test_the_mirror_image_of_a_face_gives_the_permuted_vector_exactly():
