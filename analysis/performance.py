@@ -92,7 +92,7 @@ LABEL_PRESET = {
 # own emotion posterior into the score (``FittedModel.own_blend`` > 0), whose scores then
 # carry what the posterior knows.
 WEIGHTS_GEOMETRY = (0.1, 1.0, 2.0, 1.0, None)
-WEIGHTS_POSTERIOR = (0.1, 1.0, 1.0, 1.0, 2.0)
+WEIGHTS_POSTERIOR = (0.2, 1.0, 1.0, 1.0, 2.0)
 WEIGHT_NAMES = ("lively", "blend", "sharpen", "mix", "temperature")
 
 
