@@ -92,7 +92,10 @@ LABEL_PRESET = {
 # own emotion posterior into the score (``FittedModel.own_blend`` > 0), whose scores then
 # carry what the posterior knows.
 WEIGHTS_GEOMETRY = (0.1, 1.0, 2.0, 1.0, None)
-WEIGHTS_POSTERIOR = (0.2, 1.0, 1.0, 1.0, 2.0)
+# (With the eye band the rule on all folds picks LIVELY 0.2, one photo in 2,045 better for the
+# mapping alone and the same with the reading check, but it doubles the frames the live mode
+# redraws (the landmarks' jitter shows twice as much): 31 fps against 35-38, docs/become.md.)
+WEIGHTS_POSTERIOR = (0.1, 1.0, 1.0, 1.0, 2.0)
 WEIGHT_NAMES = ("lively", "blend", "sharpen", "mix", "temperature")
 
 
