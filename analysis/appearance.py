@@ -13,7 +13,7 @@ unsigned orientations, 2 x 2-cell blocks, L2-Hys). Two such pictures, one after 
   brows, lids, down to just under the eyes: ``hog.eyes.*``). Surprise and a calm face that is
   talking differ mostly there, in detail the face window's 8 px cells (0.44 of the distance
   between the eyes) blur; on the person-disjoint folds it raised the surprise AUC with a calm
-  photo from 0.911 to 0.924 and that top-1 from 68.5 to 70.6 % (docs/analysis.md).
+  photo from 0.912 to 0.921 and that top-1 from 68.5 to 70.6 % (docs/analysis.md).
 
 It is written here rather than taken from ``cv2.HOGDescriptor`` because it must be exactly
 left-right symmetric: the mirror image of a face must give a permutation of the same vector
