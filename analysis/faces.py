@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 from analysis._deps import dlib_model_path, require_dlib
-from analysis.layouts import semantic_points
+from analysis.layouts import MIRRORS, semantic_points
 
 log = logging.getLogger(__name__)
 
@@ -132,6 +132,7 @@ class DlibLandmarker:
     Its training data (iBUG 300-W) restricts commercial use; see the README."""
 
     layout = "ibug68"
+    mirror_average = True  # still photos: averaged with the mirror image's (``still_landmarks``)
 
     def __init__(self, model_path: str | None = None):
         dlib = require_dlib()
@@ -143,6 +144,31 @@ class DlibLandmarker:
         x0, y0, x1, y1 = (int(round(v)) for v in box)
         shape = self._predictor(grey, self._rect(x0, y0, x1, y1))
         return np.array([(p.x, p.y) for p in shape.parts()], dtype=np.float64)
+
+
+def still_landmarks(landmarker: Landmarker, frame: np.ndarray, grey: np.ndarray,
+                    box: np.ndarray) -> np.ndarray:  # fmt: skip
+    """A still photo's landmarks (N, 2): for a landmarker with ``mirror_average`` (dlib's),
+    the mean of the landmarks found in the photo and of those found in its mirror image,
+    mirrored back (the layout's ``MIRRORS``). A shape model's error on one photo is partly its
+    own quirk, and the mirror image gets another: the mean moves the points by 0.1-0.2 of
+    their spread across people and by under 0.03 of it on average (docs/analysis.md: measured
+    on the labelled photos, and what it did to the scoring's validity). The live path, where
+    every millisecond counts, does not: the One Euro filter smooths its landmarks over frames."""
+    points = landmarker.landmarks(frame, grey, box)
+    mirror = MIRRORS.get(landmarker.layout)
+    if not getattr(landmarker, "mirror_average", False) or mirror is None:
+        return points
+    last = grey.shape[1] - 1
+    x0, y0, x1, y1 = (float(v) for v in box[:4])
+    flipped = landmarker.landmarks(
+        np.ascontiguousarray(frame[:, ::-1]),
+        np.ascontiguousarray(grey[:, ::-1]),
+        np.array([last - x1, y0, last - x0, y1]),
+    )
+    flipped = flipped[list(mirror)]
+    flipped[:, 0] = last - flipped[:, 0]
+    return 0.5 * (points + flipped)
 
 
 @dataclass(frozen=True)
@@ -214,7 +240,7 @@ def find_face(
         confidence = (
             float(scores[best]) if scores is not None and len(scores) == len(boxes) else 1.0
         )
-        landmarks = landmarker.landmarks(img_frame, img, box) / scale - pad
+        landmarks = still_landmarks(landmarker, img_frame, img, box) / scale - pad
         box = box / scale - pad
         points = semantic_points(landmarks, landmarker.layout)
         conf = getattr(landmarker, "last_confidence", None)
@@ -469,7 +495,7 @@ class FaceTracker:
             scores = np.ones(len(boxes))
         faces = []
         for box, score in sorted(zip(boxes, scores, strict=True), key=lambda bs: -bs[1]):
-            lm = self.landmarker.landmarks(frame, grey, box)
+            lm = still_landmarks(self.landmarker, frame, grey, box)
             layout = self.landmarker.layout
             conf = getattr(self.landmarker, "last_confidence", None)
             faces.append(Face(box, lm, layout, semantic_points(lm, layout), True, float(score),

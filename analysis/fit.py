@@ -27,7 +27,7 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 
-CACHE_VERSION = 2
+CACHE_VERSION = 3  # 3: still landmarks averaged with the mirror image's (analysis.faces)
 
 
 @dataclass(frozen=True, eq=False)

@@ -111,6 +111,19 @@ _MEDIAPIPE468 = {
     "chin": (152,),
 }
 
+# ibug68's own mirror: landmark i of a face is landmark MIRROR[i] of its mirror image (the
+# jaw, brows, eyes, nostrils and lips swap sides; the nose's ridge and the lips' middle stay)
+IBUG68_MIRROR = (
+    tuple(range(16, -1, -1))  # jaw
+    + tuple(range(26, 16, -1))  # brows
+    + (27, 28, 29, 30)  # the nose's ridge
+    + (35, 34, 33, 32, 31)  # nostrils
+    + (45, 44, 43, 42, 47, 46, 39, 38, 37, 36, 41, 40)  # eyes
+    + (54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55)  # the lips' outline
+    + (64, 63, 62, 61, 60, 67, 66, 65)  # their inner line
+)
+MIRRORS: dict[str, tuple[int, ...]] = {"ibug68": IBUG68_MIRROR}
+
 LAYOUTS: dict[str, tuple[int, dict[str, tuple[int, ...]]]] = {
     "ibug68": (68, _IBUG68),
     "wflw98": (98, _WFLW98),
