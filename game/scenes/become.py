@@ -66,7 +66,7 @@ class BecomeView(AvatarView):
 
 
 VISIBLE_PX = 0.25  # a new pose moving no vertex further than this on screen is not re-rendered
-RENDER_FRACTION = 0.78  # the avatar's render square, as a share of its panel's shorter side
+RENDER_FRACTION = 0.7  # the avatar's render square, as a share of its panel's shorter side (Speed)
 
 
 def make_performance(character, presets):
