@@ -14,7 +14,8 @@ Any landmark model with the ``Landmarker`` shape can replace dlib's (analysis.on
 Still photos (``find_face``, ``FaceTracker.find``) get a search the live path cannot afford: the
 frame as it is, then padded (tight web crops cut off the chin and the brows, which dlib's HOG
 window needs) and scaled up so small photos (~100 px) reach the detector's window, then the
-same at twice the size (``StillSearch``; fitted on the labelled photos, docs/analysis.md)."""
+same at twice the size (``StillSearch``; fitted on the labelled photos, docs/analysis.md); and
+dlib's points of a still are averaged with those of its mirror image (``still_landmarks``)."""
 
 from __future__ import annotations
 
