@@ -29,7 +29,7 @@ means what ``buildaface match`` says the face means. The result is an ordinary
   of the placement's probabilities (those scores then know more than the probabilities).
 - **Liveliness**: a fraction LIVELY of the child's own landmark moves is added on top
   (blinks, a single raised brow, the mouth opening while talking), the landmarks that drive
-  each joint written down by hand (:data:`DRIVERS`), the gain per region group and axis the
+  each joint written down by hand (:data:`analysis.drivers.DRIVERS`), the gain per region group and axis the
   ratio of how far the presets move those joints to how far real faces move their landmarks
   (the fitted descriptor spread).
 - **The reading check** (:class:`Reading`, :meth:`Performance.solved`): the pose is solved and
@@ -56,9 +56,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.features import face_frame
+from analysis.drivers import driver_matrix, group_of, joint_displacements
 from analysis.fitted import DESCRIPTOR_INDEX, FittedModel, descriptor, load_model, mirror_descriptor
-from analysis.layouts import SEMANTIC_INDEX
+from analysis.reading import READ_CLASSES, READ_STEPS, Reading
 from engine.canvas import UNIT, canvas_to_model_xy, deformation_space, model_xy_to_canvas
 from engine.character import SEMANTIC_POINTS
 from engine.curve import edit_point_count, joint_edit_point_indices
@@ -104,117 +104,11 @@ def fitted_weights(model) -> tuple:
     return WEIGHTS_POSTERIOR if float(getattr(model, "own_blend", 0.0)) > 0 else WEIGHTS_GEOMETRY
 
 
-# The reading check (``Reading``): the classes ``buildaface match`` ranks (analysis.fit.SIX; fear
-# is left out as in the validity check), and the bisection steps of the pull towards match's
-# first preset (the pull is found to 1 / 2**READ_STEPS)
-READ_CLASSES = ("joy", "neutral", "surprise", "sadness", "anger", "disgust")
-READ_STEPS = 5
-
 LIMIT_MARGIN = 1.25  # an edit point may go this far beyond the span the basis poses reach
 MIRROR_SUFFIX = "~mirror"  # analysis.fit's name for the mirror image of a one-sided basis pose
 # rig region group -> the fitted area whose probabilities move it (others: "mouth"; a model
 # with one area, e.g. "face", moves every region)
 REGION_AREA = {"brow": "brows", "lid": "eyes"}
-
-# joint -> ((semantic point, weight), ...), axes (x, y) it follows. Sides in semantic names are
-# the subject's own; ``{s}`` is the joint's side (R/L).
-_SIDED = {
-    "brow_{s}_outer": ((("brow_outer_{s}", 1.0),), (True, True)),
-    "brow_{s}_mid": ((("brow_mid_{s}", 1.0),), (True, True)),
-    "brow_{s}_inner": ((("brow_inner_{s}", 1.0),), (True, True)),
-    "lid_{s}_outer": ((("eye_top_{s}", 0.4), ("eye_bottom_{s}", -0.4)), (False, True)),
-    "lid_{s}_mid": ((("eye_top_{s}", 1.0), ("eye_bottom_{s}", -1.0)), (False, True)),
-    "lid_{s}_inner": ((("eye_top_{s}", 0.4), ("eye_bottom_{s}", -0.4)), (False, True)),
-    "cheek_{s}_outer": ((("mouth_corner_{s}", 0.5), ("eye_bottom_{s}", 0.5)), (False, True)),
-    "cheek_{s}_inner": ((("mouth_corner_{s}", 0.5), ("eye_bottom_{s}", 0.5)), (False, True)),
-    "mouth_corner_{s}": ((("mouth_corner_{s}", 1.0),), (True, True)),
-    "lip_upper_{s}": ((("mouth_corner_{s}", 0.5), ("lip_top", 0.5)), (True, True)),
-    "lip_lower_{s}": ((("mouth_corner_{s}", 0.5), ("lip_bottom", 0.5)), (True, True)),
-    "nostril_{s}": ((("nose_base", 1.0),), (False, True)),
-}
-_CENTRE = {
-    "nose_tip": ((("nose_base", 1.0),), (False, True)),
-    "lip_upper_mid": ((("lip_top", 1.0),), (True, True)),
-    "lip_lower_mid": ((("lip_bottom", 1.0),), (False, True)),
-    "chin": ((("chin", 1.0),), (False, True)),
-}
-DRIVERS: dict[str, tuple[tuple[tuple[str, float], ...], tuple[bool, bool]]] = dict(_CENTRE)
-for _pattern, (_terms, _axes) in _SIDED.items():
-    for _s in ("R", "L"):
-        DRIVERS[_pattern.format(s=_s)] = (
-            tuple((p.format(s=_s), w) for p, w in _terms),
-            _axes,
-        )
-
-# regions whose two sides share one fitted gain (the gain is a property of the face, not of a
-# side; a one-sided preset such as the disgust sneer still teaches both sides)
-GROUPS = {
-    "brow_R": "brow",
-    "brow_L": "brow",
-    "lid_R": "lid",
-    "lid_L": "lid",
-    "cheek_R": "cheek",
-    "cheek_L": "cheek",
-}
-
-# subject's R <-> L for every semantic point (a mirror swaps them and flips x)
-_SWAP = [
-    SEMANTIC_INDEX[n[:-2] + ("_L" if n.endswith("_R") else "_R") if n[-2:] in ("_R", "_L") else n]
-    for n in SEMANTIC_POINTS
-]
-
-
-def group_of(region: str) -> str:
-    return GROUPS.get(region, region)
-
-
-def face_shape(points: np.ndarray, y_down: bool = True) -> np.ndarray:
-    """Semantic points (S, 2) (image pixels, y down) → the face-frame shape (S, 2)."""
-    return face_frame(points, y_down)
-
-
-def mirror_shape(shape: np.ndarray) -> np.ndarray:
-    """The shape of the face seen in a mirror: sides swapped, x flipped (S, 2) → (S, 2)."""
-    out = np.asarray(shape, np.float64)[_SWAP].copy()
-    out[:, 0] *= -1.0
-    return out
-
-
-_MOUTH = [SEMANTIC_INDEX[n] for n in SEMANTIC_POINTS if n.startswith(("mouth_", "lip_"))]
-_CORNERS = [SEMANTIC_INDEX["mouth_corner_R"], SEMANTIC_INDEX["mouth_corner_L"]]
-
-
-def driver_matrix(joints: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """(J, S) weights and (J, 2) axis mask: joint displacement = (W @ shape_delta) * mask."""
-    w = np.zeros((len(joints), len(SEMANTIC_POINTS)))
-    mask = np.zeros((len(joints), 2))
-    for i, name in enumerate(joints):
-        if name not in DRIVERS:
-            raise ValueError(f"no landmarks drive joint '{name}' (not the standard layout?)")
-        terms, axes = DRIVERS[name]
-        for point, weight in terms:
-            w[i, SEMANTIC_INDEX[point]] += weight
-        mask[i] = axes
-    return w, mask
-
-
-def joint_displacements(
-    shape: np.ndarray, neutral: np.ndarray, joints: tuple[str, ...], mirrored: bool = False
-) -> np.ndarray:
-    """The child's displacement (J, 2) for each rig joint, in canvas directions (x right on the
-    screen, y *down*) and inter-ocular distances: the drivers' move from the neutral shape."""
-    shape, neutral = np.asarray(shape, np.float64), np.asarray(neutral, np.float64)
-    if mirrored:
-        shape, neutral = mirror_shape(shape), mirror_shape(neutral)
-    w, mask = driver_matrix(joints)
-    delta = shape - neutral
-    # the mouth sliding sideways as a whole (a turned head, a crooked smile) is no expression:
-    # the lips' x moves are taken from the mouth's own centre (the corners' mean), so a smile
-    # widens both corners alike instead of pulling the avatar's mouth to one side
-    delta[_MOUTH, 0] -= delta[_CORNERS, 0].mean()
-    d = (w @ delta) * mask
-    d[:, 1] *= -1.0  # face frame y up -> canvas y down
-    return d
 
 
 # --- descriptors ----------------------------------------------------------------------------
@@ -246,72 +140,6 @@ def _partner(name: str) -> str:
 
 def _region_d(presets: Mapping[str, Pose], region: str) -> float:
     return max([1.0] + [p.d_factor(region) for p in presets.values()])
-
-
-class Reading:
-    """How one character's pose reads: the preset (of ``classes``) whose target the fitted
-    meter ranks first against the character's features of the solved pose, by geometry alone
-    (``analysis.avatar.AvatarFeatures``: what analysis.performance_fit judges a pose by)."""
-
-    def __init__(self, character, presets: Mapping[str, Pose], classes=READ_CLASSES) -> None:
-        from analysis.avatar import AvatarFeatures
-
-        self.features = AvatarFeatures(character, presets)
-        self.targets = {n: self.features.target(presets[n]).relative for n in classes}
-        self._table: tuple | None = None  # (the model, its meter over the targets, at once)
-
-    def answer(self, model: FittedModel, joints: np.ndarray) -> str:
-        """The preset the pose solved to ``joints`` reads as (a one-sided preset in either side
-        counts, as in ``FittedModel.match``)."""
-        scores = self.scores(model, self.features.relative_joints(joints))
-        return max(scores, key=scores.get)  # the first of equals, as match's stable sort
-
-    def scores(self, model: FittedModel, relative: np.ndarray) -> dict[str, float]:
-        """The fitted meter's overall scores of relative features (F,) against each target,
-        the better side of a one-sided one: ``FittedModel.match``'s scores (geometry alone),
-        computed for every target at once (the live mode reads every pose; a test checks
-        they are match's)."""
-        names, rows, owner, weights, den, area_w = self._meter(model)
-        diff = rows - np.asarray(relative, np.float64)
-        rms = np.sqrt((diff**2) @ weights.T / den)  # (R, A)
-        area = 100.0 * np.exp(-np.log(2.0) * (rms / model.half_score) ** 2)
-        overall = np.sum(area_w * area, axis=1) / np.sum(area_w, axis=1)
-        overall[np.all(diff == 0, axis=1)] = 100.0
-        out: dict[str, float] = {}
-        for k, name in enumerate(owner):  # each target first, then its mirror image
-            if name not in out or overall[k] > out[name]:
-                out[name] = float(overall[k])
-        return {n: out[n] for n in names}
-
-    def _meter(self, model: FittedModel) -> tuple:
-        """The meter's terms that depend on the targets only (``compare_weighted``)."""
-        if self._table is not None and self._table[0] is model:
-            return self._table[1]
-        from analysis.features import FEATURE_INDEX, MIRROR
-        from analysis.scoring import AREAS
-
-        names, rows, owner = list(self.targets), [], []
-        for name, rel in self.targets.items():
-            rows.append(rel)
-            owner.append(name)
-            flipped = rel[list(MIRROR)]
-            if not np.allclose(flipped, rel):  # as FittedModel.match
-                rows.append(flipped)
-                owner.append(name)
-        rows = np.array(rows, np.float64)
-        w = np.asarray(model.feature_weights, np.float64)
-        weights = np.zeros((len(AREAS), len(w)))
-        for a, feats in enumerate(AREAS.values()):
-            idx = [FEATURE_INDEX[f] for f in feats]
-            weights[a, idx] = w[idx]
-        den = weights.sum(axis=1)
-        target_rms = np.sqrt((rows**2) @ weights.T / den)
-        area_w = np.array([model.area_weights[a] for a in AREAS]) * (
-            model.active_base + np.minimum(target_rms, 1.0)
-        )
-        table = (names, rows, owner, weights, den, area_w)
-        self._table = (model, table)
-        return table
 
 
 @dataclass(frozen=True, eq=False)

@@ -191,7 +191,8 @@ def check(
     answers before it kept as ``CHARACTER~unread``."""
     from analysis import fit
     from analysis.avatar import AvatarFeatures
-    from analysis.performance import Performance, Reading
+    from analysis.performance import Performance
+    from analysis.reading import Reading
     from engine.solve import solve
 
     presets = fit.preset_features()
@@ -315,7 +316,8 @@ def continuity(photos, character, poses, model=None, steps: int = 40) -> dict[st
     without it (``unread``), on :func:`morph_pairs` of the photos."""
     from analysis import fit
     from analysis.fitted import load_model
-    from analysis.performance import Performance, Reading
+    from analysis.performance import Performance
+    from analysis.reading import Reading
 
     model = model if model is not None else load_model()
     desc, pairs = fit.descriptors(photos), morph_pairs(photos)

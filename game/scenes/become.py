@@ -72,7 +72,8 @@ RENDER_FRACTION = 0.7  # the avatar's render square, as a share of its panel's s
 def make_performance(character, presets):
     """The character's face → pose mapping, or None (a character without the standard layout
     or presets cannot follow a face)."""
-    from analysis.performance import Performance, Reading
+    from analysis.performance import Performance
+    from analysis.reading import Reading
 
     if character is None or not presets:
         return None

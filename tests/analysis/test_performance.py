@@ -5,15 +5,10 @@ import numpy as np
 import pytest
 
 import content
+from analysis.drivers import joint_displacements, mirror_shape
 from analysis.fitted import load_model
 from analysis.layouts import SEMANTIC_INDEX
-from analysis.performance import (
-    Performance,
-    descriptor_shape,
-    face_descriptor,
-    joint_displacements,
-    mirror_shape,
-)
+from analysis.performance import Performance, descriptor_shape, face_descriptor
 from engine.solve import solve
 
 from .conftest import synthetic_face, to_image
@@ -345,7 +340,7 @@ def test_the_weights_follow_the_kind_of_meter(presets):
 
 def _match_first(model, d, neutral):
     """`buildaface match`'s answer among the six classes (fear left out, as the check does)."""
-    from analysis.performance import READ_CLASSES
+    from analysis.reading import READ_CLASSES
 
     ranked = model.match(
         model.place_descriptor(d, neutral, 1.0),
@@ -362,7 +357,7 @@ def test_the_reading_check_makes_the_pose_read_as_match_and_still_follow_the_fac
     reads as `match`'s answer, leaves the poses that already did exactly as they were, and the
     largest change from one step to the next stays the mapping's own (its softmax switches
     between the presets there too)."""
-    from analysis.performance import Reading
+    from analysis.reading import Reading
     from game.camera.performer import Performer
 
     ch = content.load_character(cid)
@@ -399,7 +394,8 @@ def test_the_pull_is_the_smallest_share_found_by_bisection(presets):
     preset on gets a pull of 0.3125 (5 halvings: 0.5 yes, 0.25 no, 0.375 yes, 0.3125 yes,
     0.28125 no), and the pose is exactly that share of the line between the mapping's pose and
     the preset's."""
-    from analysis.performance import READ_STEPS, Reading, Solved
+    from analysis.performance import Solved
+    from analysis.reading import READ_STEPS, Reading
 
     assert READ_STEPS == 5
     ch = content.load_character("boy")
@@ -438,7 +434,7 @@ def test_the_reading_is_matchs_meter_on_the_characters_targets(cid, presets):
     """Reading.scores computes the meter for every target at once: the same scores (1e-9) and
     the same answer as FittedModel.match on the solved poses, for the basis poses, halfway
     blends of two of them and random poses within the limits."""
-    from analysis.performance import Reading
+    from analysis.reading import Reading
 
     ch = content.load_character(cid)
     model = load_model()
