@@ -22,8 +22,12 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from analysis.fitted import FittedModel
 
 log = logging.getLogger(__name__)
 
@@ -305,22 +309,33 @@ def person_folds(persons: Sequence[str], k: int = 5) -> np.ndarray:
 
 
 # --- fitting ----------------------------------------------------------------------------------
-# a calibrated face is placed by the prior's placement on (descriptor - the person's own calm
-# descriptor) (False), or by a placement fitted on such pairs (True: few people have them)
-CALIBRATED_OWN_FIT = False
 # one calm photo is a noisy estimate of a person's neutral: it is shrunk towards the fitted
 # human neutral by this weight (1: the photo alone)
 CALIBRATION_WEIGHT = 0.5
 # the calibrated validity uses a calm photo only when the game's calm-face check accepts it
 CALM_CHECK = True
 BALANCE = 0.5  # class weights ~ count ** -BALANCE (1: every class alike, 0: as the photos come)
+# a person's n photos of one emotion weigh n ** -PERSON_BALANCE each (their total ~ sqrt(n)):
+# the game meets new people, and a few people posed most photos of some emotions (one man 104
+# of the 127 disgust photos, another 31 of the 278 surprised ones); 0: every photo alike
+PERSON_BALANCE = 0.5
 
 
-def _balanced_weights(labels: np.ndarray, power: float | None = None) -> np.ndarray:
-    """Class weights ~ count ** -power (the photos are 1/3 happy, 1/3 neutral), mean 1."""
+def _balanced_weights(labels: np.ndarray, power: float | None = None,
+                      persons: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """Example weights, mean 1: with ``persons``, each person's photos of a class weigh
+    count ** -PERSON_BALANCE; then the classes ~ (their total weight) ** -power (the photos
+    are 1/3 happy, 1/3 neutral)."""
     power = BALANCE if power is None else power
-    _names, inv, counts = np.unique(labels, return_inverse=True, return_counts=True)
-    w = (counts.astype(np.float64) ** -power)[inv]
+    labels = np.asarray(labels)
+    own = np.ones(len(labels))
+    if persons is not None and PERSON_BALANCE:
+        keys = np.char.add(np.char.add(np.asarray(persons, str), "|"), labels.astype(str))
+        _k, kinv, kcounts = np.unique(keys, return_inverse=True, return_counts=True)
+        own = (kcounts.astype(np.float64) ** -PERSON_BALANCE)[kinv]
+    _names, inv = np.unique(labels, return_inverse=True)
+    total = np.bincount(inv, weights=own)
+    w = own * (total**-power)[inv]
     return w * len(w) / w.sum()
 
 
@@ -394,8 +409,8 @@ def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAM
     """A Placement's parameters fitted on examples: the spread, and a softmax over the basis
     poses on the whole descriptor (``per_area``: one per area on the area's own descriptor;
     ``landmarks_only``: without the appearance entries), each photo also mirrored (left and
-    right alike), classes balanced; L2 ``lam`` on the landmark and raw entries, ``look_lam``
-    on the appearance entries."""
+    right alike), people and classes balanced (``_balanced_weights``); L2 ``lam`` on the
+    landmark and raw entries, ``look_lam`` on the appearance entries."""
     from analysis.features import FEATURES
     from analysis.fitted import DESCRIPTOR_INDEX, mirror_descriptor
     from analysis.scoring import AREAS
@@ -404,7 +419,8 @@ def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAM
     delta = np.vstack([ex.delta, mirror_descriptor(ex.delta)])
     labels = list(ex.label) + [_mirror_label(lab, names) for lab in ex.label]
     y = np.array([names.index(lab) for lab in labels])
-    w = _balanced_weights(np.array([lab.split("~")[0] for lab in labels]))
+    w = _balanced_weights(np.array([lab.split("~")[0] for lab in labels]), None,
+                          np.concatenate([ex.person, ex.person]))  # fmt: skip
     spread = np.std(delta, axis=0)
     spread = np.where(spread > 1e-6, spread, 1.0)
     z = delta / spread
@@ -519,6 +535,56 @@ def fit_human(photos: Sequence[Photo]) -> dict:
             "range": {f: round(float(v), 4) for f, v in zip(FEATURES, spread, strict=True)}}  # fmt: skip
 
 
+@dataclass(frozen=True, eq=False)
+class Fitted:
+    """The scoring fitted on some photos alone (``fit_core``): what ``fit_model`` ships, and
+    what every fold of the validity check fits on its training people, by the same steps."""
+
+    neutral: np.ndarray  # (D,) the median descriptor of the neutral photos
+    prior: Examples  # the photos as deltas from it
+    placement: dict  # the placement fitted on all of them
+    placed_oof: np.ndarray  # (N, F) each photo placed by a placement fitted without its person
+    post_oof: list[dict]  # and that placement's own posterior of it
+    scoring: dict  # the meter, fitted on the out-of-fold placements (as the game meets faces)
+
+    def model(self, presets, own_blend: float = OWN_BLEND) -> FittedModel:
+        """A FittedModel of these parameters; its calm-face limit is ``calm_limit``'s on the
+        out-of-fold placements, as the shipped one's."""
+        from analysis.fitted import SCHEMA, FittedModel
+
+        model = FittedModel({
+            "schema": SCHEMA, "neutral": self.neutral.tolist(),
+            "placements": {"prior": self.placement, "calibrated": self.placement},
+            "scoring": {**self.scoring, "own_blend": own_blend},
+            "presets": {n: np.asarray(v).tolist() for n, v in presets.items()},
+            "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
+            "calm": {"limit": 0}, "calibration_weight": CALIBRATION_WEIGHT,
+        })  # fmt: skip
+        model.calm_limit = calm_limit(model, self.placed_oof, self.post_oof, self.prior.label)
+        return model
+
+
+def fit_core(photos: Sequence[Photo], desc: np.ndarray, index: Sequence[int], presets,
+             k: int = 5) -> Fitted:  # fmt: skip
+    """The human neutral, the placement and the meter fitted on the photos ``index`` (with a
+    face) alone. The meter is fitted on out-of-fold placements (``k`` person-disjoint folds
+    of these photos): placements of faces the placement has not seen, as the game's are."""
+    neutral = np.median(desc[[i for i in index if photos[i].emotion == "neutral"]], axis=0)
+    prior = prior_examples(photos, desc, neutral, index)
+    placed_oof, post_oof = out_of_fold(prior, presets, k)
+    return Fitted(neutral, prior, fit_placement(prior, presets), placed_oof, post_oof,
+                  fit_scoring(placed_oof, prior.label, presets))  # fmt: skip
+
+
+def calm_limit(model, placed: np.ndarray, post: Sequence[dict], labels: np.ndarray) -> float:
+    """The calm-face check's limit: 90 % of the neutral photos among these placed faces (with
+    their own posteriors) score at least it against the neutral preset."""
+    neutral = model.presets["neutral"]
+    s = [model.score(placed[i], neutral, emotions=post[i], emotion="neutral").overall
+         for i in np.flatnonzero(np.asarray(labels) == "neutral")]  # fmt: skip
+    return float(np.quantile(s, 0.1))
+
+
 def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
     """Every parameter of analysis/fitted_params.json (see docs/analysis.md)."""
     from analysis.fitted import SCHEMA, FittedModel
@@ -526,12 +592,10 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
     presets = preset_features()
     desc = descriptors(photos)
     found = [i for i, p in enumerate(photos) if p.points is not None]
-    neutral = np.median(desc[[i for i in found if photos[i].emotion == "neutral"]], axis=0)
-    prior = prior_examples(photos, desc, neutral, found)
     calib = calibrated_examples(photos, desc, found)
-    log.info("fitting on %d photos (%d calibrated pairs)", len(prior.label), len(calib.label))
-    placed_oof, post_oof = out_of_fold(prior, presets, k)
-    prior_placement = fit_placement(prior, presets)
+    log.info("fitting on %d photos (%d calibrated pairs)", len(found), len(calib.label))
+    core = fit_core(photos, desc, found, presets, k)
+    prior, placed_oof, post_oof = core.prior, core.placed_oof, core.post_oof
     params = {
         "schema": SCHEMA,
         "fitted_on": {
@@ -540,10 +604,12 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
             "people": len({photos[i].person for i in found}),
             "calibrated_pairs": len(calib.label),
         },  # fmt: skip
-        "neutral": [float(f"{v:.5g}") for v in neutral],
+        "neutral": [float(f"{v:.5g}") for v in core.neutral],
         "placements": {
-            "prior": prior_placement,
-            "calibrated": fit_placement(calib, presets) if CALIBRATED_OWN_FIT else "prior",
+            "prior": core.placement,
+            # a calibrated face: the prior's placement on (descriptor - the person's own calm
+            # descriptor); one fitted on such pairs was worse (few people have them)
+            "calibrated": "prior",
             # for a face without an image (its appearance unknown): the landmarks alone
             "landmarks": {
                 **fit_placement(prior, presets, LANDMARKS_LAMBDA, landmarks_only=True),
@@ -552,19 +618,17 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
         },
         "calibration_weight": CALIBRATION_WEIGHT,
         "human": fit_human(photos),
-        "scoring": {**fit_scoring(placed_oof, prior.label, presets), "own_blend": OWN_BLEND},
+        "scoring": {**core.scoring, "own_blend": OWN_BLEND},
         "presets": {n: np.round(v, 5).tolist() for n, v in presets.items()},
         "distribution": {"levels": list(LEVELS), "same": [], "other": []},
         "geometry_distribution": {"levels": list(LEVELS), "same": [], "other": []},
         "calm": {"limit": 0.0},
     }
     model = FittedModel(params)
-    same, other, calm = [], [], []
+    same, other = [], []
     for p, q, lab in zip(placed_oof, post_oof, prior.label, strict=True):
         for name, s in model.match(p, emotions=q):
             (same if name == lab else other).append(s.overall)
-            if lab == "neutral" and name == "neutral":
-                calm.append(s.overall)
     params["distribution"]["same"] = [round(float(np.quantile(same, q)), 2) for q in LEVELS]
     params["distribution"]["other"] = [round(float(np.quantile(other, q)), 2) for q in LEVELS]
     g_same, g_other = [], []
@@ -575,7 +639,7 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
                                                for q in LEVELS]  # fmt: skip
     params["geometry_distribution"]["other"] = [round(float(np.quantile(g_other, q)), 2)
                                                 for q in LEVELS]  # fmt: skip
-    params["calm"]["limit"] = round(float(np.quantile(calm, 0.1)), 2)
+    params["calm"]["limit"] = round(calm_limit(model, placed_oof, post_oof, prior.label), 2)
     return params
 
 
@@ -625,49 +689,45 @@ def _scores_against(model, placed: np.ndarray, presets, names, post=None) -> np.
     return out
 
 
+def fold_fits(photos, desc, presets, k: int = 5) -> list[Fitted]:
+    """The validity check's folds: for each of ``k`` person-disjoint folds, the scoring fitted
+    on the other folds' people alone (``fit_core``: as ``fit_model`` fits the shipped one,
+    its meter on out-of-fold placements of the training people)."""
+    found = [i for i, p in enumerate(photos) if p.points is not None]
+    fold_of = _fold_of(photos, found, k)
+    return [fit_core(photos, desc, [i for i in found if fold_of[photos[i].person] != f], presets)
+            for f in range(k)]  # fmt: skip
+
+
+def _fold_of(photos, found, k: int) -> dict[str, int]:
+    persons = np.array([photos[i].person for i in found])
+    return dict(zip(persons, person_folds(persons, k), strict=True))
+
+
 def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None,
-              own_blend: float = OWN_BLEND):  # fmt: skip
+              own_blend: float = OWN_BLEND, fits=None):  # fmt: skip
     """Scores (N, 6) of every held-out example against the six presets, with labels, folds.
 
-    Per fold, everything is fitted on the training people only: the human neutral, the
-    placement, the meter. ``blend``: an optional hook (example photo indices (N,), labels,
-    scores (N, 6), train mask) -> scores, e.g. a classifier's probabilities blended in."""
-    from analysis.fitted import SCHEMA, FittedModel
-
-    persons = np.array([photos[i].person for i in found])
-    fold_of = dict(zip(persons, person_folds(persons, k), strict=True))
+    Per fold, everything is fitted on the training people only (``fold_fits``, or ``fits``
+    already fitted): the human neutral, the placement, the meter, the calm-face limit.
+    ``blend``: an optional hook (example photo indices (N,), labels, scores (N, 6), train
+    mask) -> scores, e.g. a classifier's probabilities blended in."""
+    fits = fold_fits(photos, desc, presets, k) if fits is None else fits
+    fold_of = _fold_of(photos, found, k)
     all_scores, all_labels, all_folds, all_photos = [], [], [], []
-    for f in range(k):
-        train = [i for i in found if fold_of[photos[i].person] != f]
+    for f, core in enumerate(fits):
         test = [i for i in found if fold_of[photos[i].person] == f]
-        neutral = np.median(desc[[i for i in train if photos[i].emotion == "neutral"]], axis=0)
-        prior_tr = prior_examples(photos, desc, neutral, train)
+        model = core.model(presets, own_blend)
         if calibrated:
-            ex_tr = calibrated_examples(photos, desc, train) if CALIBRATED_OWN_FIT else prior_tr
-        else:
-            ex_tr = prior_tr
-        placement = fit_placement(ex_tr, presets)
-        scoring = fit_scoring(place(placement, prior_tr.delta if not calibrated else ex_tr.delta),
-                              prior_tr.label if not calibrated else ex_tr.label, presets)  # fmt: skip
-        model = FittedModel({
-            "schema": SCHEMA, "neutral": neutral.tolist(),
-            "placements": {"prior": placement, "calibrated": placement},
-            "scoring": {**scoring, "own_blend": own_blend},
-            "presets": {n: v.tolist() for n, v in presets.items()},
-            "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
-            "calm": {"limit": 0},
-        })  # fmt: skip
-        if calibrated:
-            # the game's calm-face check, its limit from the training people's neutral photos
-            model.calm_limit = _calm_limit(model, prior_tr)
+            # the game's calm-face check (its limit from the training people's neutral photos)
             calm = (lambda j, m=model: m.calm_check_descriptor(desc[j]).ok) if CALM_CHECK else None
-            ex_te = calibrated_examples(photos, desc, test, False, neutral, CALIBRATION_WEIGHT,
-                                        calm)  # fmt: skip
+            ex_te = calibrated_examples(photos, desc, test, False, core.neutral,
+                                        CALIBRATION_WEIGHT, calm)  # fmt: skip
         else:
-            ex_te = prior_examples(photos, desc, neutral, test)
+            ex_te = prior_examples(photos, desc, core.neutral, test)
         keep = np.isin(ex_te.label, SIX)
-        placed = place(placement, ex_te.delta[keep])
-        post = posteriors(placement, ex_te.delta[keep])
+        placed = place(core.placement, ex_te.delta[keep])
+        post = posteriors(core.placement, ex_te.delta[keep])
         all_scores.append(_scores_against(model, placed, presets, SIX, post))
         all_labels.append(ex_te.label[keep])
         all_folds.append(np.full(int(keep.sum()), f))
@@ -679,27 +739,17 @@ def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None
     return scores, labels, folds
 
 
-def _calm_limit(model, ex: Examples) -> float:
-    """The calm check's limit: 90 % of these examples' neutral photos score at least it
-    against the neutral preset (in sample: the fold's training people)."""
-    calm = ex.label == "neutral"
-    placed = model.placements["prior"].place(ex.delta[calm])
-    post = [model.placements["prior"].emotions(d) for d in ex.delta[calm]]
-    neutral = model.presets["neutral"]
-    s = [model.score(p, neutral, emotions=q, emotion="neutral").overall
-         for p, q in zip(placed, post, strict=True)]  # fmt: skip
-    return float(np.quantile(s, 0.1))
-
-
 def validity(photos: Sequence[Photo], calibrated: bool = False, k: int = 5, blend=None,
-             presets=None, own_blend: float = OWN_BLEND, desc=None) -> Validity:  # fmt: skip
+             presets=None, own_blend: float = OWN_BLEND, desc=None,
+             fits=None) -> Validity:  # fmt: skip
     """The issue's figures on person-disjoint folds (see ``_held_out``); ``desc``: the photos'
-    descriptors when already computed (``descriptors``)."""
+    descriptors when already computed (``descriptors``), ``fits`` the folds' fits
+    (``fold_fits``: both conditions use the same)."""
     presets = presets or preset_features()
     desc = descriptors(photos) if desc is None else desc
     found = [i for i, p in enumerate(photos) if p.points is not None]
     scores, labels, folds = _held_out(photos, desc, found, presets, calibrated, k, blend,
-                                      own_blend)  # fmt: skip
+                                      own_blend, fits)  # fmt: skip
     pred = np.array(SIX)[np.argmax(scores, axis=1)]
     per_class = {c: float(np.mean(pred[labels == c] == c)) if np.any(labels == c) else float("nan")
                  for c in SIX}  # fmt: skip

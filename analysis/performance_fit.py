@@ -3,8 +3,9 @@
 ``python -m analysis.performance_fit ../shared/data/faces [--json]`` runs the cross-validation
 of issue 15 on the folds of the scoring's validity check (analysis.fit: the same photos, the
 same face search, the same 5 person-disjoint folds). Per fold, everything is fitted on the
-other folds' people exactly as ``analysis.fit.validity`` fits it (the human neutral, the
-placement, the meter); then each held-out photo
+other folds' people exactly as ``analysis.fit.validity`` fits it (``analysis.fit.fit_core``:
+the human neutral, the placement, the meter on out-of-fold placements); then each held-out
+photo
 
 - is placed by that fold's model and ranked against the six presets: the ``match`` answer
   (its top-1 is ``analysis.fit.validity``'s figure, recomputed in the same run);
@@ -130,23 +131,11 @@ class Result:
 
 def fold_model(photos, desc, train, presets):
     """The scoring fitted on the photos ``train`` only, as ``analysis.fit.validity`` fits a
-    fold (its neutral, placement and meter), as a FittedModel."""
+    fold (``analysis.fit.fit_core``: its neutral, placement, meter and calm limit), as a
+    FittedModel."""
     from analysis import fit
-    from analysis.fitted import SCHEMA, FittedModel
 
-    neutral = np.median(desc[[i for i in train if photos[i].emotion == "neutral"]], axis=0)
-    prior_tr = fit.prior_examples(photos, desc, neutral, train)
-    placement = fit.fit_placement(prior_tr, presets)
-    scoring = fit.fit_scoring(fit.place(placement, prior_tr.delta), prior_tr.label, presets)
-    if hasattr(fit, "OWN_BLEND"):  # the placement's own posterior in the meter, as fit does
-        scoring = {**scoring, "own_blend": fit.OWN_BLEND}
-    return FittedModel({
-        "schema": SCHEMA, "neutral": neutral.tolist(),
-        "placements": {"prior": placement, "calibrated": placement}, "scoring": scoring,
-        "presets": {n: np.asarray(v).tolist() for n, v in presets.items()},
-        "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
-        "calm": {"limit": 0}, "calibration_weight": fit.CALIBRATION_WEIGHT,
-    })  # fmt: skip
+    return fit.fit_core(photos, desc, train, presets).model(presets)
 
 
 def match_answer(model, d, neutral, presets) -> str:

@@ -62,11 +62,12 @@ def validity() -> dict:
 
     photos = _photos()
     chars, poses = load_content()
-    grid = None
-    if quick():  # a smoke run: one character, the committed weights, an eighth of the photos
+    grid, folds = None, {}
+    if quick():  # a smoke run: one character, the committed weights, an eighth of the photos,
+        # two folds (each fold fits its meter on out-of-fold placements: six fits a fold)
         chars = dict(list(chars.items())[:1])
-        grid = (fitted_weights(load_model()),)
-    result = check(photos, chars, poses, **({"grid": grid} if grid else {}))
+        grid, folds = (fitted_weights(load_model()),), {"k": 2}
+    result = check(photos, chars, poses, **({"grid": grid} if grid else {}), **folds)
     out = summary(result, list(chars))
     out["become.faces_found"] = round(float(np.mean([p.points is not None for p in photos])), 4)
     if not quick():

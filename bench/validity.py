@@ -2,9 +2,11 @@
 was not fitted on. ``buildaface bench --only validity --json``.
 
 On the labelled photos (``../shared/data/faces``, or ``BUILDAFACE_FACES_DIR``), with five
-person-disjoint folds (no person in both): for each fold the human neutral, the placement and
-the meter are fitted on the other folds' people only (analysis.fit.validity), then the held-out
-photos are scored against the six presets (joy, neutral, surprise, sadness, anger, disgust).
+person-disjoint folds (no person in both): for each fold the human neutral, the placement, the
+meter and the calm-face limit are fitted on the other folds' people only, by the same steps as
+the shipped fit (analysis.fit.fit_core: the meter on out-of-fold placements of those people,
+so a fold costs six placement fits), then the held-out photos are scored against the six
+presets (joy, neutral, surprise, sadness, anger, disgust).
 
 Figures (``validity.``): ``face_found`` (the still-photo search; ``face_found_plain`` the photo
 as it is, the old path), then for ``prior`` (a lone photo, the fitted human neutral) and
@@ -34,7 +36,7 @@ def faces_dir() -> Path:
 
 
 def figures(photos, blend=None, k: int = 5) -> dict[str, float | str]:
-    from analysis.fit import SIX, descriptors, preset_features, validity
+    from analysis.fit import SIX, descriptors, fold_fits, preset_features, validity
 
     out: dict[str, float | str] = {}
     found = [p.found_by is not None for p in photos]
@@ -45,8 +47,9 @@ def figures(photos, blend=None, k: int = 5) -> dict[str, float | str]:
     )
     presets = preset_features()
     desc = descriptors(photos)
+    fits = fold_fits(photos, desc, presets, k)  # the same fits for both conditions
     for kind in ("prior", "calibrated"):
-        v = validity(photos, kind == "calibrated", k, blend, presets, desc=desc)
+        v = validity(photos, kind == "calibrated", k, blend, presets, desc=desc, fits=fits)
         pre = f"validity.{kind}."
         out[pre + "examples"] = float(v.examples)
         out[pre + "top1"] = round(v.top1, 4)

@@ -171,6 +171,21 @@ def test_balanced_weights_give_every_class_the_same_total():
     assert np.allclose(_balanced_weights(labels, 0.0), 1.0)
 
 
+def test_balanced_weights_let_no_person_outweigh_a_class():
+    """A person's n photos of a class weigh n ** -0.5 each (their total grows as sqrt(n)), and
+    the classes then get the same total (power 1)."""
+    labels = np.array(["joy"] * 6 + ["anger"] * 2)
+    persons = np.array(["a"] * 4 + ["b"] * 2 + ["c"] * 2)
+    w = _balanced_weights(labels, 1.0, persons)
+    assert w.mean() == pytest.approx(1.0)
+    assert w[:6].sum() == pytest.approx(w[6:].sum())  # joy and anger alike
+    assert w[:4].sum() / w[4:6].sum() == pytest.approx(np.sqrt(2))  # 4 photos vs 2: sqrt(2)
+    assert np.allclose(w[:4], w[0]) and w[0] / w[4] == pytest.approx(np.sqrt(0.5))
+    # one person's photos of two classes count apart
+    mixed = _balanced_weights(np.array(["joy", "joy", "anger"]), 0.0, np.array(["a", "a", "a"]))
+    assert mixed[0] == pytest.approx(mixed[1]) and mixed[2] / mixed[0] == pytest.approx(np.sqrt(2))
+
+
 def test_softmax_fit_separates_separable_classes():
     rng = np.random.default_rng(3)
     x = np.vstack([rng.normal(-2, 0.5, (40, 2)), rng.normal(2, 0.5, (40, 2))])
