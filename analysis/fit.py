@@ -689,14 +689,14 @@ def _scores_against(model, placed: np.ndarray, presets, names, post=None) -> np.
     return out
 
 
-def fold_fits(photos, desc, presets, k: int = 5) -> list[Fitted]:
+def fold_fits(photos, desc, presets, k: int = 5, inner: int = 5) -> list[Fitted]:
     """The validity check's folds: for each of ``k`` person-disjoint folds, the scoring fitted
     on the other folds' people alone (``fit_core``: as ``fit_model`` fits the shipped one,
-    its meter on out-of-fold placements of the training people)."""
+    its meter on out-of-fold placements of the training people, ``inner`` folds of them)."""
     found = [i for i, p in enumerate(photos) if p.points is not None]
     fold_of = _fold_of(photos, found, k)
-    return [fit_core(photos, desc, [i for i in found if fold_of[photos[i].person] != f], presets)
-            for f in range(k)]  # fmt: skip
+    return [fit_core(photos, desc, [i for i in found if fold_of[photos[i].person] != f], presets,
+                     inner) for f in range(k)]  # fmt: skip
 
 
 def _fold_of(photos, found, k: int) -> dict[str, int]:

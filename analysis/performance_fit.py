@@ -129,13 +129,13 @@ class Result:
         return next(c for c in self.checks if c.what == what and c.calibrated == calibrated)
 
 
-def fold_model(photos, desc, train, presets):
+def fold_model(photos, desc, train, presets, inner: int = 5):
     """The scoring fitted on the photos ``train`` only, as ``analysis.fit.validity`` fits a
-    fold (``analysis.fit.fit_core``: its neutral, placement, meter and calm limit), as a
-    FittedModel."""
+    fold (``analysis.fit.fit_core``: its neutral, placement, meter and calm limit; the meter
+    on ``inner`` person-disjoint folds of those photos), as a FittedModel."""
     from analysis import fit
 
-    return fit.fit_core(photos, desc, train, presets).model(presets)
+    return fit.fit_core(photos, desc, train, presets, inner).model(presets)
 
 
 def match_answer(model, d, neutral, presets) -> str:
@@ -172,12 +172,14 @@ def check(
     select_on: str = SELECT_ON,
     keep: Callable | None = None,
     read: bool = True,
+    inner: int = 5,
 ) -> Result:
     """The person-disjoint check (see the module docstring) on every character, prior and
     calibrated. ``keep(character_id, photo_index, pose, answer)`` is called for every prior
     answer (the contact sheet). ``read``: the poses with the reading check (as the live mode
     makes them; the weights are chosen on the mapping's own poses, before it), their own
-    answers before it kept as ``CHARACTER~unread``."""
+    answers before it kept as ``CHARACTER~unread``. ``inner``: the folds of each training set
+    its meter is fitted on (out-of-fold placements: ``analysis.fit.fit_core``)."""
     from analysis import fit
     from analysis.avatar import AvatarFeatures
     from analysis.performance import Performance
@@ -208,7 +210,7 @@ def check(
         train = [i for i in found if fold_of[photos[i].person] != f]
         test = [i for i in found if fold_of[photos[i].person] == f
                 and fit.EMOTION_PRESET[photos[i].emotion] in fit.SIX]  # fmt: skip
-        model = fold_model(photos, desc, train, presets)
+        model = fold_model(photos, desc, train, presets, inner)
         cal = calibration_neutrals(photos, [i for i in found if fold_of[photos[i].person] == f])
         per_fold.append((f, test, model, cal))
         ch, av = characters[select], avatars[select]

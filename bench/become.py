@@ -64,9 +64,10 @@ def validity() -> dict:
     chars, poses = load_content()
     grid, folds = None, {}
     if quick():  # a smoke run: one character, the committed weights, an eighth of the photos,
-        # two folds (each fold fits its meter on out-of-fold placements: six fits a fold)
+        # two folds, each fitting its meter on two inner folds (not five: three placement fits
+        # a fold instead of six, each ~10 s however few the photos)
         chars = dict(list(chars.items())[:1])
-        grid, folds = (fitted_weights(load_model()),), {"k": 2}
+        grid, folds = (fitted_weights(load_model()),), {"k": 2, "inner": 2}
     result = check(photos, chars, poses, **({"grid": grid} if grid else {}), **folds)
     out = summary(result, list(chars))
     out["become.faces_found"] = round(float(np.mean([p.points is not None for p in photos])), 4)

@@ -290,15 +290,19 @@ def test_the_check_fits_the_folds_as_the_validity_check_does():
     faces = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "faces"
     if not (faces / "labels.csv").exists():
         pytest.skip(f"the labelled photos are not at {faces} (needed for this test)")
-    from analysis.fit import load_photos, validity
+    from analysis.fit import descriptors, fold_fits, load_photos, preset_features, validity
     from analysis.performance import WEIGHTS_GEOMETRY
     from analysis.performance_fit import check
 
     photos = load_photos(faces)[::12]
     chars = {"boy": content.load_character("boy")}
     poses = {n: content.load_preset(n) for n in content.PRESETS}
-    result = check(photos, chars, poses, k=2, grid=(WEIGHTS_GEOMETRY,))
-    match, pose, v = result.get("match"), result.get("boy"), validity(photos, k=2)
+    # two folds, each meter on two inner folds (a placement fit is ~10 s however few the photos)
+    result = check(photos, chars, poses, k=2, grid=(WEIGHTS_GEOMETRY,), inner=2)
+    presets = preset_features()
+    fits = fold_fits(photos, descriptors(photos), presets, 2, inner=2)
+    match, pose = result.get("match"), result.get("boy")
+    v = validity(photos, k=2, presets=presets, fits=fits)
     assert match.total == pose.total == v.examples
     assert match.top1 == pytest.approx(v.top1, abs=1e-12)
     assert pose.top1 > 0.4  # chance is 1/6
