@@ -309,9 +309,6 @@ def person_folds(persons: Sequence[str], k: int = 5) -> np.ndarray:
 
 
 # --- fitting ----------------------------------------------------------------------------------
-# one calm photo is a noisy estimate of a person's neutral: it is shrunk towards the fitted
-# human neutral by this weight (1: the photo alone)
-CALIBRATION_WEIGHT = 0.5
 # the calibrated validity uses a calm photo only when the game's calm-face check accepts it
 CALM_CHECK = True
 BALANCE = 0.5  # class weights ~ count ** -BALANCE (1: every class alike, 0: as the photos come)
@@ -460,16 +457,67 @@ def posteriors(params: dict, delta: np.ndarray) -> list[dict[str, float]]:
 def out_of_fold(ex: Examples, presets, k: int = 5, **kw) -> tuple[np.ndarray, list[dict]]:
     """Placed features (N, F) and own posteriors (N dicts) of every example by a placement
     fitted without its person."""
+    oof = out_of_fold_fits(ex, presets, k, **kw)
+    return oof.placed, oof.post
+
+
+@dataclass(frozen=True, eq=False)
+class OutOfFold:
+    """Every example placed by a placement fitted without its person (``out_of_fold_fits``)."""
+
+    placed: np.ndarray  # (N, F) placed features
+    post: list[dict]  # (N) the placement's own posteriors
+    placements: tuple[dict, ...]  # the k placements' parameters
+    fold_of: dict[str, int]  # person -> the fold whose placement did not see them
+
+
+def out_of_fold_fits(ex: Examples, presets, k: int = 5, **kw) -> OutOfFold:
+    """``out_of_fold``, keeping the k placements (``k`` person-disjoint folds of ``ex``)."""
     fold = person_folds(ex.person, k)
     placed = np.zeros((len(ex.label), len(presets[PRESETS[0]])))
     post: list[dict] = [{}] * len(ex.label)
+    placements = []
     for f in range(k):
         tr = fold != f
         params = fit_placement(_subset(ex, tr), presets, **kw)
+        placements.append(params)
         placed[~tr] = place(params, ex.delta[~tr])
         for i, q in zip(np.flatnonzero(~tr), posteriors(params, ex.delta[~tr]), strict=True):
             post[i] = q
-    return placed, post
+    return OutOfFold(placed, post, tuple(placements),
+                     dict(zip(ex.person, (int(f) for f in fold), strict=True)))  # fmt: skip
+
+
+# the calm photo's weights tried (``fit_calibration_weight``)
+CALIBRATION_GRID = tuple(round(x, 2) for x in np.linspace(0.0, 1.0, 11))
+
+
+def fit_calibration_weight(photos, desc, index, neutral, oof: OutOfFold) -> float:
+    """The weight of a calm photo against the fitted ``neutral`` (``own_neutral``, landmarks
+    and raw features; the look counts 0) under which the placement's own posterior of the
+    right emotion is most likely on the calibrated pairs of the photos ``index`` (every pair
+    of a photo and a different calm photo of the same person, ``calibrated_examples``), each
+    placed by the placement of ``oof`` that did not see that person; the examples weighed as
+    the fit weighs them (``_balanced_weights``). The best of ``CALIBRATION_GRID``; with no
+    pairs, 0 (the fitted neutral alone)."""
+    from analysis.fitted import _placement
+
+    placements = [_placement(p) for p in oof.placements]
+    best, best_ll = 0.0, -np.inf
+    for w in CALIBRATION_GRID:
+        ex = calibrated_examples(photos, desc, index, True, neutral, w)
+        if not len(ex.label):
+            return 0.0
+        fold = np.array([oof.fold_of[p] for p in ex.person])
+        ll = np.zeros(len(ex.label))
+        for f, placement in enumerate(placements):
+            for i in np.flatnonzero(fold == f):
+                ll[i] = np.log(max(placement.emotions(ex.delta[i]).get(ex.label[i], 0.0), 1e-9))
+        weights = _balanced_weights(ex.label, None, ex.person)
+        mean = float((weights * ll).sum() / weights.sum())
+        if mean > best_ll:
+            best, best_ll = float(w), mean
+    return best
 
 
 def _subset(ex: Examples, mask) -> Examples:
@@ -546,6 +594,8 @@ class Fitted:
     placed_oof: np.ndarray  # (N, F) each photo placed by a placement fitted without its person
     post_oof: list[dict]  # and that placement's own posterior of it
     scoring: dict  # the meter, fitted on the out-of-fold placements (as the game meets faces)
+    # one calm photo's weight against the fitted neutral (``fit_calibration_weight``)
+    calibration_weight: float
 
     def model(self, presets, own_blend: float = OWN_BLEND) -> FittedModel:
         """A FittedModel of these parameters; its calm-face limit is ``calm_limit``'s on the
@@ -558,7 +608,7 @@ class Fitted:
             "scoring": {**self.scoring, "own_blend": own_blend},
             "presets": {n: np.asarray(v).tolist() for n, v in presets.items()},
             "distribution": {"levels": [0, 1], "same": [0, 100], "other": [0, 100]},
-            "calm": {"limit": 0}, "calibration_weight": CALIBRATION_WEIGHT,
+            "calm": {"limit": 0}, "calibration_weight": self.calibration_weight,
         })  # fmt: skip
         model.calm_limit = calm_limit(model, self.placed_oof, self.post_oof, self.prior.label)
         return model
@@ -566,14 +616,16 @@ class Fitted:
 
 def fit_core(photos: Sequence[Photo], desc: np.ndarray, index: Sequence[int], presets,
              k: int = 5) -> Fitted:  # fmt: skip
-    """The human neutral, the placement and the meter fitted on the photos ``index`` (with a
-    face) alone. The meter is fitted on out-of-fold placements (``k`` person-disjoint folds
-    of these photos): placements of faces the placement has not seen, as the game's are."""
+    """The human neutral, the placement, the meter and a calm photo's weight fitted on the
+    photos ``index`` (with a face) alone. The meter and the weight are fitted on out-of-fold
+    placements (``k`` person-disjoint folds of these photos): placements of faces the
+    placement has not seen, as the game's are."""
     neutral = np.median(desc[[i for i in index if photos[i].emotion == "neutral"]], axis=0)
     prior = prior_examples(photos, desc, neutral, index)
-    placed_oof, post_oof = out_of_fold(prior, presets, k)
-    return Fitted(neutral, prior, fit_placement(prior, presets), placed_oof, post_oof,
-                  fit_scoring(placed_oof, prior.label, presets))  # fmt: skip
+    oof = out_of_fold_fits(prior, presets, k)
+    return Fitted(neutral, prior, fit_placement(prior, presets), oof.placed, oof.post,
+                  fit_scoring(oof.placed, prior.label, presets),
+                  fit_calibration_weight(photos, desc, index, neutral, oof))  # fmt: skip
 
 
 def calm_limit(model, placed: np.ndarray, post: Sequence[dict], labels: np.ndarray) -> float:
@@ -616,7 +668,7 @@ def fit_model(photos: Sequence[Photo], k: int = 5) -> dict:
                 "spread": "prior",
             },
         },
-        "calibration_weight": CALIBRATION_WEIGHT,
+        "calibration_weight": core.calibration_weight,
         "human": fit_human(photos),
         "scoring": {**core.scoring, "own_blend": OWN_BLEND},
         "presets": {n: np.round(v, 5).tolist() for n, v in presets.items()},
@@ -722,7 +774,7 @@ def _held_out(photos, desc, found, presets, calibrated: bool, k: int, blend=None
             # the game's calm-face check (its limit from the training people's neutral photos)
             calm = (lambda j, m=model: m.calm_check_descriptor(desc[j]).ok) if CALM_CHECK else None
             ex_te = calibrated_examples(photos, desc, test, False, core.neutral,
-                                        CALIBRATION_WEIGHT, calm)  # fmt: skip
+                                        core.calibration_weight, calm)  # fmt: skip
         else:
             ex_te = prior_examples(photos, desc, core.neutral, test)
         keep = np.isin(ex_te.label, SIX)

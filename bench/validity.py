@@ -14,7 +14,8 @@ as it is, the old path), then for ``prior`` (a lone photo, the fitted human neut
 photos are the negatives): ``top1`` (right emotion ranked first, all photos of the six classes),
 ``top1_balanced`` (the mean of the six classes' recalls), ``top1_<class>``, ``auc_joy`` (the joy
 score, happy vs neutral photos), ``auc_surprise``, their spread over the folds (``*_fold_sd``),
-and ``confusion`` (true -> predicted counts, a JSON string).
+and ``confusion`` (true -> predicted counts, a JSON string); ``calibration_weight_folds``
+the weight of a calm photo each fold fitted (a JSON list).
 
 An optional emotion classifier can be blended in (the ``blend`` hook of analysis.fit.validity:
 ``run(blend=fn)``, fn(photo indices, labels, scores (N, 6), folds) -> scores)."""
@@ -48,6 +49,8 @@ def figures(photos, blend=None, k: int = 5) -> dict[str, float | str]:
     presets = preset_features()
     desc = descriptors(photos)
     fits = fold_fits(photos, desc, presets, k)  # the same fits for both conditions
+    # each fold's fitted weight of a calm photo (analysis.fit.fit_calibration_weight)
+    out["validity.calibration_weight_folds"] = json.dumps([f.calibration_weight for f in fits])
     for kind in ("prior", "calibrated"):
         v = validity(photos, kind == "calibrated", k, blend, presets, desc=desc, fits=fits)
         pre = f"validity.{kind}."

@@ -77,12 +77,15 @@ def test_a_face_at_its_own_neutral_is_placed_on_the_avatars_neutral(model):
     assert np.array_equal(model.place(calm, descriptor(calm), weight=1.0), np.zeros(len(FEATURES)))
     # the fitted human neutral itself is placed at 0 too
     assert np.allclose(model.place_descriptor(model.neutral), 0.0)
-    # one calm photo is shrunk towards the fitted neutral by the fitted weight
-    w = model.calibration_weight
-    assert 0 < w < 1
+    # one calm photo is shrunk towards the fitted neutral by a weight (the fitted one by default)
     d = descriptor(calm)
-    halfway = model.place_descriptor(d - w * (d - model.neutral))
-    assert np.allclose(model.place(calm, d), halfway)
+    for w in (0.3, model.calibration_weight):
+        between = model.place_descriptor(d - w * (d - model.neutral))
+        assert np.allclose(model.place(calm, d, weight=w), between)
+    assert np.array_equal(
+        model.place(calm, d), model.place(calm, d, weight=model.calibration_weight)
+    )
+    assert 0 <= model.calibration_weight < 1
 
 
 def test_a_smile_is_placed_towards_joy_and_matched_to_joy(model):
@@ -184,6 +187,51 @@ def test_balanced_weights_let_no_person_outweigh_a_class():
     # one person's photos of two classes count apart
     mixed = _balanced_weights(np.array(["joy", "joy", "anger"]), 0.0, np.array(["a", "a", "a"]))
     assert mixed[0] == pytest.approx(mixed[1]) and mixed[2] / mixed[0] == pytest.approx(np.sqrt(2))
+
+
+def _calm_photo_world(offset: float, noise: float, seed: int):
+    """Photos of 12 people (2 calm photos and 1 smile each, "points" unused) whose descriptors
+    differ only in column 0, the smile adding 1.0 to it: each person's own offset (+-``offset``)
+    and each photo's own ``noise``; and a placement that reads joy against calm from column 0
+    alone (p(joy) = sigmoid(4 x)), the same for both folds."""
+    from analysis.fit import OutOfFold, Photo, basis_poses, preset_features
+    from analysis.fitted import DESCRIPTOR
+
+    rng = np.random.default_rng(seed)
+    names, basis = basis_poses(preset_features())
+    weights = np.zeros((len(DESCRIPTOR) + 1, len(names)))
+    weights[0, names.index("joy")] = 4.0
+    weights[-1] = -30.0  # every other pose out of the question
+    weights[-1, names.index("joy")] = weights[-1, names.index("neutral")] = 0.0
+    placement = {"spread": [1.0] * len(DESCRIPTOR), "areas": [{
+        "name": "face", "inputs": list(DESCRIPTOR), "features": list(FEATURES),
+        "kind": "softmax", "weights": weights.tolist(), "basis": basis.tolist(),
+        "basis_names": names}]}  # fmt: skip
+    photos, rows = [], []
+    for k in range(12):
+        own = offset * (1 if k % 2 else -1)
+        for n, emotion in enumerate(("neutral", "neutral", "happiness")):
+            photos.append(Photo(f"p{k}_{n}.jpg", emotion, f"p{k}", (100, 100), "plain",
+                                np.zeros((2, 2))))  # fmt: skip
+            row = np.zeros(len(DESCRIPTOR))
+            row[0] = own + rng.normal(0, noise) + (1.0 if emotion == "happiness" else 0.0)
+            rows.append(row)
+    oof = OutOfFold(np.zeros((len(photos), 1)), [], (placement, placement),
+                    {f"p{k}": k % 2 for k in range(12)})  # fmt: skip
+    return photos, np.array(rows), oof
+
+
+def test_the_calm_photos_weight_is_fitted_to_what_a_calm_photo_tells():
+    """Known answers of fit_calibration_weight: where people differ much more than their calm
+    photos do, a calm photo counts fully (1); where people are alike and every photo is noisy,
+    it counts nothing (0): subtracting it only adds its noise."""
+    from analysis.fit import fit_calibration_weight
+
+    photos, desc, oof = _calm_photo_world(offset=1.5, noise=0.02, seed=1)
+    index = list(range(len(photos)))
+    assert fit_calibration_weight(photos, desc, index, np.zeros(desc.shape[1]), oof) == 1.0
+    photos, desc, oof = _calm_photo_world(offset=0.0, noise=0.4, seed=2)
+    assert fit_calibration_weight(photos, desc, index, np.zeros(desc.shape[1]), oof) == 0.0
 
 
 def test_softmax_fit_separates_separable_classes():
