@@ -51,7 +51,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     ):
         q = sub.add_parser(name, help=helptext)
         q.add_argument("--image", required=True, help="a photo of a face")
-        q.add_argument("--neutral", help="a photo of the same person with a calm face")
+        q.add_argument(
+            "--neutral",
+            help="a photo of the same person with a calm face (it counts at the weight fitted "
+            "on real photo pairs: docs/analysis.md)",
+        )
         q.add_argument("--character", required=True, help="a character id or package folder")
         if name == "score":
             q.add_argument("--pose", required=True, help="a pose file (.json) or a preset name")

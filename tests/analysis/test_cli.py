@@ -86,7 +86,9 @@ def test_match_ranks_joy_first_for_the_smiling_astronaut(shipped_presets, astron
     assert scores == sorted(scores, reverse=True) and data["neutral"] == "prior"
 
 
-def test_score_against_a_preset_and_a_pose_file(shipped_presets, astronaut_png, tmp_path, capsys):
+def test_score_against_a_preset_and_a_pose_file(
+    monkeypatch, shipped_presets, astronaut_png, tmp_path, capsys
+):
     from engine.pose import save_pose
 
     args = ["score", "--image", str(astronaut_png), "--character", "boy", "--json"]
@@ -100,14 +102,23 @@ def test_score_against_a_preset_and_a_pose_file(shipped_presets, astronaut_png, 
     save_pose(path, shipped_presets.load_preset("joy"))
     assert main([*args, "--pose", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["overall"] == pytest.approx(joy["overall"])
-    # the same photo as its own neutral: its landmarks count half (a calm photo is shrunk
-    # towards the fitted human neutral), its look not at all (measured on real photo pairs:
-    # docs/analysis.md), so she moves a little towards the neutral pose and away from joy
+    # the same photo as its own neutral: a calm photo's landmarks count at the fitted weight
+    # (0 on real photo pairs: another day's photo told the placement nothing, docs/analysis.md),
+    # its look not at all, so her scores are the prior's
+    from analysis.fitted import load_model
+
     assert main([*args, "--pose", "neutral"]) == 0
     prior = json.loads(capsys.readouterr().out)
+    assert load_model().calibration_weight == 0.0
     assert main([*args, "--pose", "neutral", "--neutral", str(astronaut_png)]) == 0
     calm = json.loads(capsys.readouterr().out)
     assert calm["neutral"] == "image"
+    assert calm["overall"] == pytest.approx(prior["overall"])
+    # at a weight of one half she is shrunk half way towards her own calm face: she moves
+    # towards the neutral pose and away from joy
+    monkeypatch.setattr(load_model(), "calibration_weight", 0.5)
+    assert main([*args, "--pose", "neutral", "--neutral", str(astronaut_png)]) == 0
+    calm = json.loads(capsys.readouterr().out)
     assert calm["blend"]["geometry"] > prior["blend"]["geometry"]
     assert calm["overall"] > prior["overall"]
     assert main([*args, "--pose", "joy", "--neutral", str(astronaut_png)]) == 0
