@@ -39,6 +39,8 @@ class Plant:
     tests: tuple[str, ...]
 
 
+FITTED_TESTS = ("tests/analysis/test_fitted.py", "tests/analysis/test_known_answers.py")
+
 PLANTS = (
     Plant(
         "compare-weights-from-difference",
@@ -208,6 +210,87 @@ PLANTS = (
         'salt = b"0123456789abcdef" if salt is None else salt',
         ("tests/storage/test_security.py",),
     ),
+    # the fitted scoring (issue 11)
+    Plant(
+        "against-calm-diluted",
+        "against_calm: p(emotion) diluted by every other emotion, not only against a calm face",
+        "analysis/fitted.py",
+        'other = float(posterior.get("neutral", 0.0))',
+        "other = 1.0 - p",
+        FITTED_TESTS,
+    ),
+    Plant(
+        "calibration-weight-ignored",
+        "a calm photo counts fully (weight 1) instead of at the fitted calibration_weight",
+        "analysis/fitted.py",
+        "w = self.calibration_weight if weight is None else float(weight)",
+        "w = 1.0 if weight is None else float(weight)",
+        (*FITTED_TESTS, "tests/analysis/test_cli.py"),
+    ),
+    Plant(
+        "calm-look-at-landmark-weight",
+        "own_neutral: the calm face's look counts at the landmarks' weight, not its own",
+        "analysis/fitted.py",
+        "out[..., look] = look_weight * own[..., look] + (1.0 - look_weight) * pop[..., look]",
+        "out[..., look] = weight * own[..., look] + (1.0 - weight) * pop[..., look]",
+        (*FITTED_TESTS, "tests/analysis/test_cli.py"),
+    ),
+    Plant(
+        "calibration-weight-not-tried",
+        "fit_calibration_weight scores every weight of its grid at the fitted neutral alone",
+        "analysis/fit.py",
+        "ex = calibrated_examples(photos, desc, index, True, neutral, w)",
+        "ex = calibrated_examples(photos, desc, index, True, neutral, 0.0)",
+        FITTED_TESTS,
+    ),
+    Plant(
+        "person-balance-inverse",
+        "a person's n photos of a class weigh 1/n each (every person alike), not n ** -0.5",
+        "analysis/fit.py",
+        "own = (kcounts.astype(np.float64) ** -PERSON_BALANCE)[kinv]",
+        "own = (kcounts.astype(np.float64) ** -1.0)[kinv]",
+        FITTED_TESTS,
+    ),
+    Plant(
+        "auc-tie-not-half",
+        "the AUC counts a tie as a loss (ranks of tied scores not averaged)",
+        "analysis/fit.py",
+        "ranks[order[i : j + 1]] = 0.5 * (i + j) + 1",
+        "ranks[order[i : j + 1]] = i + 1",
+        FITTED_TESTS,
+    ),
+    Plant(
+        "mirror-label-kept",
+        "fit_placement: a mirrored one-sided face keeps its pose's label, not the mirrored pose",
+        "analysis/fit.py",
+        'return f"{label}~mirror" if f"{label}~mirror" in names else label',
+        "return label",
+        FITTED_TESTS,
+    ),
+    Plant(
+        "meter-weights-from-sd",
+        "fit_scoring: the feature weights the inverse spread, not the inverse variance",
+        "analysis/fit.py",
+        "w = 1.0 / np.maximum(var, 1e-3)",
+        "w = 1.0 / np.maximum(np.sqrt(var), 1e-3)",
+        FITTED_TESTS,
+    ),
+    Plant(
+        "calm-limit-median",
+        "calm_limit: the median neutral photo's score, refusing half the calm faces",
+        "analysis/fit.py",
+        "return float(np.quantile(s, 0.1))",
+        "return float(np.quantile(s, 0.5))",
+        FITTED_TESTS,
+    ),
+    Plant(
+        "still-search-no-pad",
+        "the still-photo search pads a tight crop by nothing",
+        "analysis/faces.py",
+        "    pad: float = 0.3",
+        "    pad: float = 0.0",
+        FITTED_TESTS,
+    ),
 )
 
 
@@ -314,6 +397,11 @@ def main(argv: list[str] | None = None) -> int:
             "`log-warns-every-event`, `retarget-neutral` (tests that accepted a wrong answer) and",
             "`gif-fixed-delay`, `import-parts-*`, `render-may-import-game`, `bench-may-import-pygame`",
             "(no test at all). The PostgreSQL cases run when `BUILDAFACE_TEST_PG_URL` is set.",
+            "The fitted scoring's plants (issue 11, from `against-calm-diluted` on) first ran with",
+            "`against-calm-diluted`, `calm-look-at-landmark-weight` and `still-search-no-pad`",
+            "surviving (nothing tested against_calm, own_neutral's look weight or the still",
+            "search's padding); `mirror-label-kept`, `meter-weights-from-sd` and",
+            "`calm-limit-median` came with their known-answer tests.",
             "",
             f"Last run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
             f"{caught} of {len(rows)} plants caught.",

@@ -189,6 +189,60 @@ def test_balanced_weights_let_no_person_outweigh_a_class():
     assert mixed[0] == pytest.approx(mixed[1]) and mixed[2] / mixed[0] == pytest.approx(np.sqrt(2))
 
 
+def test_against_calm_weighs_an_emotion_against_a_calm_face_only():
+    """Known answers of against_calm: p(e) / (p(e) + p(neutral)), other emotions not diluting
+    it; for the neutral target, p(neutral) against the likeliest expression."""
+    from analysis.fitted import against_calm
+
+    post = {"joy": 0.5, "surprise": 0.4, "neutral": 0.1}
+    assert against_calm(post, "joy") == pytest.approx(0.5 / 0.6)
+    assert against_calm(post, "surprise") == pytest.approx(0.8)
+    assert against_calm({"neutral": 0.5, "joy": 0.3, "surprise": 0.2}, "neutral") == 0.625
+    assert against_calm({"anger": 1.0}, "joy") == 0.5  # neither: undecided
+
+
+def test_the_meter_blends_the_geometry_with_how_clearly_the_face_shows_the_emotion(model):
+    """overall = (1 - own_blend) x geometry + own_blend x 100 x against_calm; the areas stay the
+    geometry's (they say what to change)."""
+    joy = model.presets["joy"]
+    placed = 0.6 * joy
+    geometry = model.score(placed, joy)
+    s = model.score(placed, joy, emotions={"joy": 0.3, "surprise": 0.6, "neutral": 0.1},
+                    emotion="joy")  # fmt: skip
+    assert model.own_blend == 0.5
+    assert s.overall == pytest.approx(0.5 * geometry.overall + 0.5 * 100 * 0.75)
+    assert s.areas == geometry.areas
+
+
+def test_a_calm_face_counts_at_its_own_weights_for_the_landmarks_and_for_the_look():
+    """own_neutral: the landmarks and raw features at ``weight``, the appearance at
+    ``look_weight`` (0 for a photo of another day, 1 for a webcam calibration)."""
+    from analysis.fitted import _APPEARANCE_SLICE, own_neutral
+
+    pop, own = np.zeros(len(DESCRIPTOR)), np.ones(len(DESCRIPTOR))
+    look = np.zeros(len(DESCRIPTOR), bool)
+    look[_APPEARANCE_SLICE] = True
+    out = own_neutral(pop, own, 0.3)
+    assert np.allclose(out[~look], 0.3) and np.allclose(out[look], 0.0)
+    out = own_neutral(pop, own, 0.3, look_weight=1.0)
+    assert np.allclose(out[~look], 0.3) and np.allclose(out[look], 1.0)
+    assert np.allclose(own_neutral(pop, own, 1.0, 1.0), 1.0)
+
+
+def test_the_still_search_pads_a_tight_crop_by_its_edge_and_scales_it_up():
+    """StillSearch.prepared: each side padded by 30 % of the larger side (edge pixels
+    repeated), then scaled up to 400 px; photo pixel p lands at (p + pad) x scale."""
+    from analysis.faces import StillSearch
+
+    image = np.full((100, 80), 40, np.uint8)
+    image[19:22, 49:52] = 250  # a bright dot at row 20, column 50
+    img, scale, pad = StillSearch().prepared(image)
+    assert (pad, scale, img.shape) == (30, 2.5, (400, 350))
+    row, col = np.unravel_index(np.argmax(img), img.shape)
+    assert abs(row - (20 + pad) * scale) <= 1.5 and abs(col - (50 + pad) * scale) <= 1.5
+    assert img[10, 10] == 40 and img[390, 340] == 40  # the border repeats the edge
+
+
 def _calm_photo_world(offset: float, noise: float, seed: int):
     """Photos of 12 people (2 calm photos and 1 smile each, "points" unused) whose descriptors
     differ only in column 0, the smile adding 1.0 to it: each person's own offset (+-``offset``)
@@ -232,6 +286,82 @@ def test_the_calm_photos_weight_is_fitted_to_what_a_calm_photo_tells():
     assert fit_calibration_weight(photos, desc, index, np.zeros(desc.shape[1]), oof) == 1.0
     photos, desc, oof = _calm_photo_world(offset=0.0, noise=0.4, seed=2)
     assert fit_calibration_weight(photos, desc, index, np.zeros(desc.shape[1]), oof) == 0.0
+
+
+def test_the_placement_learns_a_one_sided_face_on_its_own_side():
+    """fit_placement on a synthetic world whose raw entries carry the expression: a smile goes
+    to joy; a sneer of the right brow to disgust and its mirror image (every photo is also
+    fitted mirrored, under the mirrored pose) to disgust's mirror image, exactly mirrored."""
+    from analysis.fit import Examples, fit_placement, preset_features
+    from analysis.fitted import DESCRIPTOR_INDEX, _placement
+
+    col = {n: DESCRIPTOR_INDEX[f"raw.{n}"]
+           for n in ("brow_raise_R", "mouth_open", "lip_corner_lift_R", "lip_corner_lift_L")}  # fmt: skip
+    moves = {"neutral": {}, "joy": {"lip_corner_lift_R": 1.0, "lip_corner_lift_L": 1.0},
+             "disgust": {"brow_raise_R": -1.0, "mouth_open": 1.0}}  # fmt: skip
+    rng = np.random.default_rng(3)
+    rows, labels, persons = [], [], []
+    for k in range(20):
+        for label, move in moves.items():
+            d = rng.normal(0.0, 0.05, len(DESCRIPTOR))
+            for name, v in move.items():
+                d[col[name]] += v
+            rows.append(d), labels.append(label), persons.append(f"p{k}")
+    ex = Examples(np.array(rows), np.array(labels), np.array(persons), np.arange(len(rows)))
+    placement = _placement(fit_placement(ex, preset_features()))
+
+    def face(label):
+        d = np.zeros(len(DESCRIPTOR))
+        for name, v in moves[label].items():
+            d[col[name]] = v
+        return d
+
+    post = placement.emotions(face("joy"))
+    assert max(post, key=post.get) == "joy"
+    sneer = face("disgust")
+    assert placement.emotions(sneer)["disgust"] > 0.6
+    assert placement.emotions(mirror_descriptor(sneer))["disgust"] > 0.6
+    right, left = placement.place(sneer), placement.place(mirror_descriptor(sneer))
+    brow_r, brow_l = FEATURES.index("brow_raise_R"), FEATURES.index("brow_raise_L")
+    assert right[brow_r] < -0.5 and abs(right[brow_l]) < 0.2  # disgust's preset: the right brow
+    assert np.allclose(left, right[list(MIRROR)], atol=0.02)
+
+
+def test_the_meters_feature_weights_are_the_inverse_within_emotion_variance():
+    """fit_scoring: a feature whose placements scatter half as far around their own emotion's
+    preset weighs four times as much; each area's weights have mean 1."""
+    from analysis.fit import fit_scoring, preset_features
+    from analysis.scoring import AREAS
+
+    presets = preset_features()
+    labels = np.array([SIX[i % 6] for i in range(1200)])
+    target = np.array([presets[lab] for lab in labels])
+    sd = np.full(len(FEATURES), 0.2)
+    sd[FEATURES.index("mouth_open")] = 0.1
+    placed = target + np.random.default_rng(4).normal(0.0, 1.0, target.shape) * sd
+    w = fit_scoring(placed, labels, presets)["feature_weights"]
+    assert w["mouth_open"] / w["mouth_width"] == pytest.approx(4.0, rel=0.2)
+    assert w["brow_raise_R"] == pytest.approx(1.0, rel=0.1)
+    for names in AREAS.values():
+        assert np.mean([w[n] for n in names]) == pytest.approx(1.0, abs=1e-3)  # rounded
+
+
+def test_the_calm_limit_is_the_score_nine_in_ten_neutral_photos_reach():
+    """calm_limit: the 10th percentile of the neutral photos' scores against the neutral pose
+    (other photos do not count)."""
+    from types import SimpleNamespace
+
+    from analysis.fit import calm_limit
+
+    class Meter:  # scores a face by its first entry
+        presets = {"neutral": np.zeros(1)}
+
+        def score(self, placed, target, emotions=None, emotion=None):
+            return SimpleNamespace(overall=float(placed[0]))
+
+    placed = np.concatenate([np.arange(101.0), np.zeros(50)])[:, None]
+    labels = np.array(["neutral"] * 101 + ["joy"] * 50)
+    assert calm_limit(Meter(), placed, [{}] * len(labels), labels) == pytest.approx(10.0)
 
 
 def test_softmax_fit_separates_separable_classes():
