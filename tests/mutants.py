@@ -39,6 +39,7 @@ class Plant:
     tests: tuple[str, ...]
 
 
+PERFORMANCE_TESTS = ("tests/analysis/test_performance.py",)
 FITTED_TESTS = ("tests/analysis/test_fitted.py", "tests/analysis/test_known_answers.py")
 
 PLANTS = (
@@ -283,6 +284,47 @@ PLANTS = (
         "return float(np.quantile(s, 0.5))",
         FITTED_TESTS,
     ),
+    # the performance capture (issue 15, "Become the character")
+    Plant(
+        "perf-weights-not-centred",
+        "the meter's softmax weights not centred at the neutral (a calm face is not the neutral)",
+        "analysis/performance.py",
+        "return soft(face) - soft(rest)",
+        "return soft(face)",
+        PERFORMANCE_TESTS,
+    ),
+    Plant(
+        "perf-sharpened-unnormalized",
+        "the sharpened probabilities not normalized before they mix",
+        "analysis/performance.py",
+        "return (1.0 - self.mix) * p + self.mix * q / q.sum(axis=-1, keepdims=True)",
+        "return (1.0 - self.mix) * p + self.mix * q",
+        PERFORMANCE_TESTS,
+    ),
+    Plant(
+        "perf-lively-not-mirrored",
+        "the child's own landmark moves paired face to face in the mirror mode",
+        "analysis/performance.py",
+        "descriptor_shape(d), descriptor_shape(own), self.joints, mirrored",
+        "descriptor_shape(d), descriptor_shape(own), self.joints, False",
+        PERFORMANCE_TESTS,
+    ),
+    Plant(
+        "perf-not-clipped",
+        "the edit-point moves not clipped to the presets' reach",
+        "analysis/performance.py",
+        "return np.clip(total, self.low, self.high)",
+        "return total",
+        PERFORMANCE_TESTS,
+    ),
+    Plant(
+        "perf-first-any-class",
+        "the reading's first answer taken among every preset, not the reading's classes",
+        "analysis/performance.py",
+        'ok = [k for k, n in enumerate(names) if n.split("~")[0] in classes]',
+        "ok = list(range(len(names)))",
+        PERFORMANCE_TESTS,
+    ),
     Plant(
         "still-search-no-pad",
         "the still-photo search pads a tight crop by nothing",
@@ -401,7 +443,9 @@ def main(argv: list[str] | None = None) -> int:
             "`against-calm-diluted`, `calm-look-at-landmark-weight` and `still-search-no-pad`",
             "surviving (nothing tested against_calm, own_neutral's look weight or the still",
             "search's padding); `mirror-label-kept`, `meter-weights-from-sd` and",
-            "`calm-limit-median` came with their known-answer tests.",
+            "`calm-limit-median` came with their known-answer tests. The performance capture's",
+            "(issue 15, `perf-*`) first ran with `perf-sharpened-unnormalized` surviving (the",
+            "committed meter's mapping never sharpens, so no test reached it).",
             "",
             f"Last run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
             f"{caught} of {len(rows)} plants caught.",

@@ -342,6 +342,18 @@ def test_the_weights_follow_the_kind_of_meter(presets):
         Performance(rig, presets, livelyness=1.0)
 
 
+def test_sharpening_raises_the_probabilities_to_a_power_and_renormalizes(presets):
+    """Known answer of the SHARPEN / MIX weights (the geometry meter's mapping): q = p^2 / sum,
+    mixed half and half with p."""
+    rig = content.load_character("boy").rig
+    perf = Performance(rig, presets, sharpen=2.0, mix=0.5)
+    p = np.array([0.5, 0.25, 0.25])
+    q = np.array([2 / 3, 1 / 6, 1 / 6])
+    assert np.allclose(perf._sharp(p), 0.5 * p + 0.5 * q)
+    assert np.isclose(perf._sharp(p).sum(), 1.0)
+    assert np.array_equal(Performance(rig, presets, sharpen=1.0)._sharp(p), p)
+
+
 def _match_first(model, d, neutral):
     """`buildaface match`'s answer among the six classes (fear left out, as the check does)."""
     from analysis.reading import READ_CLASSES
