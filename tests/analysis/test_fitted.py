@@ -235,12 +235,13 @@ def test_the_still_search_pads_a_tight_crop_by_its_edge_and_scales_it_up():
     from analysis.faces import StillSearch
 
     image = np.full((100, 80), 40, np.uint8)
+    image[-5:, -5:] = 120  # a corner unlike the photo's median grey (a constant border's)
     image[19:22, 49:52] = 250  # a bright dot at row 20, column 50
     img, scale, pad = StillSearch().prepared(image)
     assert (pad, scale, img.shape) == (30, 2.5, (400, 350))
     row, col = np.unravel_index(np.argmax(img), img.shape)
     assert abs(row - (20 + pad) * scale) <= 1.5 and abs(col - (50 + pad) * scale) <= 1.5
-    assert img[10, 10] == 40 and img[390, 340] == 40  # the border repeats the edge
+    assert img[10, 10] == 40 and img[390, 340] == 120  # the border repeats the edge pixels
 
 
 def _calm_photo_world(offset: float, noise: float, seed: int):
@@ -306,7 +307,9 @@ def test_the_placement_learns_a_one_sided_face_on_its_own_side():
             d = rng.normal(0.0, 0.05, len(DESCRIPTOR))
             for name, v in move.items():
                 d[col[name]] += v
-            rows.append(d), labels.append(label), persons.append(f"p{k}")
+            rows.append(d)
+            labels.append(label)
+            persons.append(f"p{k}")
     ex = Examples(np.array(rows), np.array(labels), np.array(persons), np.arange(len(rows)))
     placement = _placement(fit_placement(ex, preset_features()))
 
