@@ -15,6 +15,9 @@ unsigned orientations, 2 x 2-cell blocks, L2-Hys). Two such pictures, one after 
   between the eyes) blur; on the person-disjoint folds it raised the surprise AUC with a calm
   photo from 0.912 to 0.921 and that top-1 from 68.5 to 70.6 % (docs/analysis.md).
 
+and then the face window's fine texture: local binary pattern histograms per 8 x 8 cell
+(analysis.texture, ``lbp.*``).
+
 It is written here rather than taken from ``cv2.HOGDescriptor`` because it must be exactly
 left-right symmetric: the mirror image of a face must give a permutation of the same vector
 (``APPEARANCE_MIRROR``), which the fitting uses to treat both sides alike. OpenCV's layout is
@@ -25,6 +28,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from analysis import texture
 from analysis.layouts import SEMANTIC_INDEX
 
 WINDOW = (48, 56)  # width, height (pixels)
@@ -69,11 +73,19 @@ _FACE_GRID = _grid(*WINDOW)
 _EYES_GRID = _grid(*EYES_WINDOW)
 FACE_SIZE = _FACE_GRID[2] * _FACE_GRID[3] * 4 * BINS
 EYES_SIZE = _EYES_GRID[2] * _EYES_GRID[3] * 4 * BINS
-SIZE = FACE_SIZE + EYES_SIZE
-APPEARANCE = _names("hog", *_FACE_GRID[2:]) + _names("hog.eyes", *_EYES_GRID[2:])
-APPEARANCE_MIRROR = np.concatenate(
-    [_mirror_permutation(*_FACE_GRID[2:]), FACE_SIZE + _mirror_permutation(*_EYES_GRID[2:])]
+TEXTURE_SIZE = len(texture.names("lbp", *WINDOW))
+SIZE = FACE_SIZE + EYES_SIZE + TEXTURE_SIZE
+APPEARANCE = (
+    _names("hog", *_FACE_GRID[2:])
+    + _names("hog.eyes", *_EYES_GRID[2:])
+    + texture.names("lbp", *WINDOW)
 )
+LOOK = frozenset(APPEARANCE)  # the entries penalized as appearance, and NaN without an image
+APPEARANCE_MIRROR = np.concatenate([
+    _mirror_permutation(*_FACE_GRID[2:]),
+    FACE_SIZE + _mirror_permutation(*_EYES_GRID[2:]),
+    FACE_SIZE + EYES_SIZE + texture.mirror_permutation(*WINDOW),
+])  # fmt: skip
 
 
 def _eye_centres(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -162,7 +174,8 @@ def hog(window: np.ndarray) -> np.ndarray:
 
 def appearance(grey: np.ndarray | None, points: np.ndarray) -> np.ndarray:
     """The appearance vector (SIZE,) of the face at semantic points (S, 2) (image pixels) in a
-    grey (or BGR) image: the face window's HOG, then the eye band's; all NaN when there is no
+    grey (or BGR) image: the face window's HOG, then the eye band's, then the face window's
+    local binary patterns; all NaN when there is no
     image or the eyes are degenerate (the fitted placement then relies on the landmarks
     alone)."""
     if grey is None:
@@ -172,4 +185,6 @@ def appearance(grey: np.ndarray | None, points: np.ndarray) -> np.ndarray:
     if face is None or band is None:
         return np.full(SIZE, np.nan)
     # the band is equalized whole, then cut: the same lighting rule as the face window
-    return np.concatenate([hog(cv2.equalizeHist(face)), hog(cv2.equalizeHist(band)[:EYES_ROWS])])
+    face = cv2.equalizeHist(face)
+    band = cv2.equalizeHist(band)[:EYES_ROWS]
+    return np.concatenate([hog(face), hog(band), texture.lbp(face)])

@@ -389,9 +389,9 @@ def _mirror_label(label: str, names: Sequence[str]) -> str:
 
 
 # the softmax's L2 penalties (chosen on the person-disjoint folds: docs/analysis.md): the
-# landmark and raw entries, and the appearance entries (3,852 of them: the face window's 1,080
-# and the eye band's 2,772, each weakly informative: penalized more, so the landmarks keep
-# their say)
+# landmark and raw entries, and the appearance entries (6,330 of them: the face window's 1,080
+# gradient histograms, the eye band's 2,772 and the face window's 2,478 texture histograms,
+# each weakly informative: penalized more, so the landmarks keep their say)
 LAMBDA = 0.03
 APPEARANCE_LAMBDA = 1.0
 LANDMARKS_LAMBDA = 0.003  # the same for the landmarks-only placement (fewer inputs, less penalty)
@@ -408,6 +408,7 @@ def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAM
     ``landmarks_only``: without the appearance entries), each photo also mirrored (left and
     right alike), people and classes balanced (``_balanced_weights``); L2 ``lam`` on the
     landmark and raw entries, ``look_lam`` on the appearance entries."""
+    from analysis.appearance import LOOK
     from analysis.features import FEATURES
     from analysis.fitted import DESCRIPTOR_INDEX, mirror_descriptor
     from analysis.scoring import AREAS
@@ -423,14 +424,14 @@ def fit_placement(ex: Examples, presets: dict[str, np.ndarray], lam: float = LAM
     z = delta / spread
     from analysis.fitted import DESCRIPTOR
 
-    whole = tuple(n for n in DESCRIPTOR if not (landmarks_only and n.startswith("hog.")))
+    whole = tuple(n for n in DESCRIPTOR if not (landmarks_only and n in LOOK))
     groups = area_inputs() if per_area else {"face": whole}
     areas = []
     for area, inputs in groups.items():
         cols = [DESCRIPTOR_INDEX[n] for n in inputs]
         feats = AREAS[area] if per_area else FEATURES
         fidx = [FEATURES.index(f) for f in feats]
-        pen = np.array([look_lam if n.startswith("hog.") else lam for n in inputs])
+        pen = np.array([look_lam if n in LOOK else lam for n in inputs])
         weights = fit_softmax(z[:, cols], y, len(names), w, pen)
         areas.append({
             "name": area, "inputs": list(inputs), "features": list(feats), "kind": "softmax",

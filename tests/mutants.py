@@ -41,6 +41,7 @@ class Plant:
 
 PERFORMANCE_TESTS = ("tests/analysis/test_performance.py",)
 FITTED_TESTS = ("tests/analysis/test_fitted.py", "tests/analysis/test_known_answers.py")
+TEXTURE_TESTS = ("tests/analysis/test_texture.py", "tests/analysis/test_appearance.py")
 
 PLANTS = (
     Plant(
@@ -332,6 +333,31 @@ PLANTS = (
         "    pad: float = 0.3",
         "    pad: float = 0.0",
         FITTED_TESTS,
+    ),
+    # the appearance's texture (issue 11)
+    Plant(
+        "lbp-strictly-brighter",
+        "a neighbour's bit set only when strictly brighter than the pixel (equal ones dropped)",
+        "analysis/texture.py",
+        ">= centre).astype(np.intp) << k",
+        "> centre).astype(np.intp) << k",
+        TEXTURE_TESTS,
+    ),
+    Plant(
+        "lbp-mirror-rotated",
+        "the mirror image's code taken as the code turned half a circle, not reflected",
+        "analysis/texture.py",
+        "<< ((4 - k) % 8) for k in range(8))",
+        "<< ((k + 4) % 8) for k in range(8))",
+        TEXTURE_TESTS,
+    ),
+    Plant(
+        "lbp-not-rooted",
+        "the cells' shares used as they are, not square-rooted",
+        "analysis/texture.py",
+        "return np.sqrt(cells).reshape(-1)",
+        "return cells.reshape(-1)",
+        TEXTURE_TESTS,
     ),
 )
 

@@ -18,6 +18,7 @@ from analysis.appearance import (
     EYES_WINDOW,
     FACE_SIZE,
     SIZE,
+    TEXTURE_SIZE,
     WINDOW,
     aligned_face,
     appearance,
@@ -55,7 +56,8 @@ def test_a_flat_image_has_no_gradients_and_the_vector_size_matches_its_names():
     band = hog(np.full((EYES_WINDOW[1], EYES_WINDOW[0]), 90, np.uint8))
     assert band.shape == (EYES_SIZE,) == (7 * 11 * 4 * BINS,)
     img, pts = _face_and_image()
-    assert appearance(img, pts).shape == (SIZE,) == (len(APPEARANCE),) == (FACE_SIZE + EYES_SIZE,)
+    size = FACE_SIZE + EYES_SIZE + TEXTURE_SIZE
+    assert appearance(img, pts).shape == (SIZE,) == (len(APPEARANCE),) == (size,)
     assert APPEARANCE[FACE_SIZE].startswith("hog.eyes.") and len(set(APPEARANCE)) == SIZE
 
 

@@ -141,9 +141,10 @@ def test_calm_check_accepts_a_calm_face_and_refuses_a_broad_smile(model):
 def test_the_parameter_file_is_small_and_says_what_it_was_fitted_on(model):
     from analysis.fitted import PARAMS_PATH
 
-    # 3,852 appearance entries x 9 basis poses of weights (the face window and the eye band):
-    # ~390 kB, 1 % of the 41 MB of photos it was fitted on, which the game never needs
-    assert PARAMS_PATH.stat().st_size < 450_000
+    # 6,330 appearance entries x 9 basis poses of weights (the face window, the eye band and
+    # the face's texture): ~610 kB, 1.5 % of the 41 MB of photos it was fitted on, which the
+    # game never needs
+    assert PARAMS_PATH.stat().st_size < 700_000
     on = model.params["fitted_on"]
     assert on["faces"] > 1800 and on["people"] > 1000
     with pytest.raises(ValueError, match="schema"):
