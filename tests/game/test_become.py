@@ -14,7 +14,7 @@ from tests.game.helpers import DT, tap_button
 
 FACES = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "faces"
 PHOTOS = {  # one person (George W. Bush in the labelled set): neutral, smile, surprise
-    "neutral": "George_W_Bush_0001.jpg",
+    "neutral": "George_W_Bush_0049.jpg",  # 0001 (a slight smirk) read as half a smile live
     "smile": "George_W_Bush_0006.jpg",
     "surprise": "George_W_Bush_0003.jpg",
 }

@@ -638,10 +638,11 @@ def test_the_match_and_the_stars_come_from_the_fitted_distribution(girl_app):
 
 
 def test_ordinary_strokes_reproducing_the_photo_reach_the_match(girl_app):
-    """The astronaut smiles (a broad open smile): on the shipped girl, one ordinary smile
-    stroke comes close with "smile more" as the hint (it scored 32 before the fitted scoring),
-    that stroke exaggerated with the slider reaches the match, the joy preset's strokes score
-    well above it, the other emotions' strokes stay below it, and doing nothing never counts."""
+    """The astronaut smiles (a broad open smile, the eyes smiling too): on the shipped girl,
+    one ordinary smile stroke comes close with "smile more" as the hint (it scored 32 before
+    the fitted scoring), that stroke exaggerated with the slider comes closer, the smiling eyes
+    drawn as well reach the match, the joy preset's strokes score well above it, the other
+    emotions' strokes stay below it, and doing nothing never counts."""
     from game.cli.play import canvas_stroke_points
 
     scene = take_photo(girl_app)
@@ -650,16 +651,21 @@ def test_ordinary_strokes_reproducing_the_photo_reach_the_match(girl_app):
     assert girl_app.event_log.count("attempt_success") == 0
     drag(girl_app, canvas_stroke_points(scene, "mouth_upper", "smile"))
     steps(girl_app, 0.1)
-    one = scene.score.overall  # one smile stroke: 64.0 (it was 32 before the fitted scoring)
+    one = scene.score.overall  # one smile stroke: 61.8 (it was 32 before the fitted scoring)
     assert 55 < one < scene.threshold, one
     hint = scene.score.hint
     assert hint.feature == "lip_corner_lift" and hint.direction > 0, hint  # "smile more"
     assert girl_app.event_log.count("attempt_success") == 0
-    # the exaggeration slider on that smile (at its top): 74.8 against the match of 69.3
-    # (before the fitted scoring the slider's maximum gave 58 < 60: no child could succeed)
+    # the exaggeration slider on that smile (at its top): 72.7 (before the fitted scoring the
+    # slider's maximum gave 58 < 60: no child could succeed)
     r = scene.slider.rect
     drag(girl_app, [(r.centerx, r.bottom - r.w // 2 - i * (r.h - r.w // 2) / 7) for i in range(8)])
     steps(girl_app, 0.1)
+    assert scene.score.overall > one + 8, (scene.score.overall, one)
+    # the smiling eyes too (a smile stroke on each lid): 76.1 against the match of 74.5
+    for lid in ("lid_R", "lid_L"):
+        drag(girl_app, canvas_stroke_points(scene, lid, "smile"))
+        steps(girl_app, 0.1)
     assert scene.score.overall >= scene.threshold, scene.score.overall
     assert scene.celebrate > 0 and girl_app.event_log.count("attempt_success") == 1
     scores = {}
