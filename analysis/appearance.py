@@ -1,4 +1,4 @@
-"""What the landmarks miss: small gradient-orientation pictures of the face (numpy + OpenCV).
+"""What the landmarks miss: gradient-orientation and texture pictures of the face (numpy + OpenCV).
 
 dlib's 68 points on a small or blurred face often miss what a person sees at once: teeth in a
 smile, the dark opening of a surprised mouth, raised brows with forehead lines, the white above
@@ -15,8 +15,9 @@ unsigned orientations, 2 x 2-cell blocks, L2-Hys). Two such pictures, one after 
   between the eyes) blur; on the person-disjoint folds it raised the surprise AUC with a calm
   photo from 0.912 to 0.921 and that top-1 from 68.5 to 70.6 % (docs/analysis.md).
 
-and then the face window's fine texture: local binary pattern histograms per 8 x 8 cell
-(analysis.texture, ``lbp.*``).
+Then the face window's fine texture: local binary pattern histograms per 8 x 8 cell
+(analysis.texture, ``lbp.*``), added on 2026-12-22 by a rule fixed before the run
+(docs/analysis.md).
 
 It is written here rather than taken from ``cv2.HOGDescriptor`` because it must be exactly
 left-right symmetric: the mirror image of a face must give a permutation of the same vector
@@ -175,9 +176,8 @@ def hog(window: np.ndarray) -> np.ndarray:
 def appearance(grey: np.ndarray | None, points: np.ndarray) -> np.ndarray:
     """The appearance vector (SIZE,) of the face at semantic points (S, 2) (image pixels) in a
     grey (or BGR) image: the face window's HOG, then the eye band's, then the face window's
-    local binary patterns; all NaN when there is no
-    image or the eyes are degenerate (the fitted placement then relies on the landmarks
-    alone)."""
+    local binary patterns; all NaN when there is no image or the eyes are degenerate (the
+    fitted placement then relies on the landmarks alone)."""
     if grey is None:
         return np.full(SIZE, np.nan)
     face = aligned_face(grey, points)
