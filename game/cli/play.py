@@ -135,6 +135,16 @@ def run(args: argparse.Namespace) -> int:
         log.info("stopped by %s; everything saved", stop)
         if "app" in holder:
             holder["app"].close()
+    except Exception as exc:
+        if "stopping" not in holder:
+            raise
+        # the stop landed inside a library that swallows every exception and fails later
+        # (trimesh's optional imports keep any error, GameStopped too, and raise a TypeError
+        # on first use): it was still a stop
+        started.set()
+        log.info("stopped by %s (then %s); everything saved", holder["stopping"], exc)
+        if "app" in holder:
+            holder["app"].close()
     return 0
 
 
@@ -222,6 +232,7 @@ def stop_on_signals(holder: dict) -> None:
 
     def stop(signum, _frame) -> None:
         log.warning("stopping on signal %d", signum)
+        holder["stopping"] = signal.Signals(signum).name
         app = holder.get("app")
         if app is not None:
             app.interrupted = True

@@ -125,3 +125,69 @@ def test_a_long_run_resets_the_back_off(data):
     )
     assert sup.run() == 0
     assert waits == [0.0, 0.0, 0.0] and sup.starts == 3
+
+
+def test_a_stop_that_a_library_swallowed_still_ends_the_game_cleanly(monkeypatch):
+    """SIGTERM raises GameStopped wherever the game is; inside trimesh's optional imports it is
+    kept (any exception is) and comes back later as a TypeError. That is still a stop: the game
+    closes (its session saved) and exits 0, as the kiosk's supervisor expects."""
+    import argparse
+    import os
+    import signal
+
+    import game.app
+    from game.cli import play
+
+    closed = []
+
+    class SwallowingApp:
+        def __init__(self, *a, **kw):
+            try:  # what trimesh does with an import the signal interrupts
+                os.kill(os.getpid(), signal.SIGTERM)
+            except BaseException as exc:  # noqa: BLE001
+                self.kept = exc
+
+        def close(self):
+            closed.append(True)
+
+        def show_splash(self, scene):
+            raise TypeError("unsupported operand type(s) for |: 'ExceptionWrapper' and 'NoneType'")
+
+    holders = []
+    real = play.stop_on_signals
+
+    def keep(holder):
+        holders.append(holder)
+        real(holder)
+
+    saved = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    monkeypatch.setattr(play, "stop_on_signals", keep)
+    monkeypatch.setattr(game.app, "App", SwallowingApp)
+    monkeypatch.setattr("game.scenes.start.StartScene", lambda app: object())
+    args = argparse.Namespace(screenshots=None, size=(640, 480), fullscreen=False, kiosk=False,
+                              startup_probe=False)  # fmt: skip
+    try:
+        assert play.run(args) == 0
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+    assert holders[0]["stopping"] == "SIGTERM" and isinstance(
+        holders[0]["app"].kept, play.GameStopped
+    )
+    assert closed == [True]
+    # without a stop the same error is a real fault and is not hidden
+    holders.clear()
+    closed.clear()
+
+    class FaultyApp(SwallowingApp):
+        def __init__(self, *a, **kw):
+            pass
+
+    monkeypatch.setattr(game.app, "App", FaultyApp)
+    try:
+        with pytest.raises(TypeError):
+            play.run(args)
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+    assert closed == []
