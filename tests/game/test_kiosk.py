@@ -134,6 +134,7 @@ def test_a_stop_that_a_library_swallowed_still_ends_the_game_cleanly(monkeypatch
     import argparse
     import os
     import signal
+    import threading
 
     import game.app
     from game.cli import play
@@ -162,6 +163,9 @@ def test_a_stop_that_a_library_swallowed_still_ends_the_game_cleanly(monkeypatch
 
     saved = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
     monkeypatch.setattr(play, "stop_on_signals", keep)
+    # no start-up watchdog: a run that raises before its first frame never sets it, and it
+    # would end this very process (os._exit) a minute later
+    monkeypatch.setattr(play, "start_watchdog", lambda _s: play._Started(threading.Event()))
     monkeypatch.setattr(game.app, "App", SwallowingApp)
     monkeypatch.setattr("game.scenes.start.StartScene", lambda app: object())
     args = argparse.Namespace(screenshots=None, size=(640, 480), fullscreen=False, kiosk=False,
