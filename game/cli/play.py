@@ -130,19 +130,14 @@ def run(args: argparse.Namespace) -> int:
                 print(f"first_frame_s {time.perf_counter() - PROCESS_START:.3f}", flush=True)
 
         app.run(max_frames=1 if args.startup_probe else None, on_first_frame=ready)
-    except GameStopped as stop:
-        started.set()
-        log.info("stopped by %s; everything saved", stop)
-        if "app" in holder:
-            holder["app"].close()
-    except Exception as exc:
+    except (GameStopped, Exception) as exc:
+        # after a stop signal any error is the stop: it can land inside a library that keeps
+        # every exception and fails later (trimesh's optional imports keep GameStopped too and
+        # raise a TypeError on first use)
         if "stopping" not in holder:
             raise
-        # the stop landed inside a library that swallows every exception and fails later
-        # (trimesh's optional imports keep any error, GameStopped too, and raise a TypeError
-        # on first use): it was still a stop
         started.set()
-        log.info("stopped by %s (then %s); everything saved", holder["stopping"], exc)
+        log.info("stopped by %s (%s); everything saved", holder["stopping"], type(exc).__name__)
         if "app" in holder:
             holder["app"].close()
     return 0
